@@ -1,0 +1,41 @@
+# One venv under .venv holds everything; `make test` and `make run` install it first when needed.
+PY ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: install run test test-all parity assets bench clean
+
+$(STAMP): pyproject.toml
+	$(PY) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+	$(BIN)/pip install -q -e '.[parity,dev]'
+	touch $(STAMP)
+
+install: $(STAMP)
+
+# The main job: a small TD3 training run (CPU by default, finishes in minutes) -> runs/default/
+run: $(STAMP)
+	$(BIN)/python -m envdesign_jax.train
+
+# The tests CI runs (skips those marked slow).
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+# Everything, the slow learning tests included.
+test-all: $(STAMP)
+	$(BIN)/python -m pytest -q -m ''
+
+# Ports vs the PyBullet originals, all five robots -> PARITY.md
+parity: $(STAMP)
+	$(BIN)/python -m envdesign_jax.parity --all --out PARITY.md
+
+# Rebuild assets/*.xml from the PyBullet originals.
+assets: $(STAMP)
+	$(BIN)/python tools/build_assets.py
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/env_throughput.py
+
+clean:
+	rm -rf $(VENV) .pytest_cache

@@ -1,0 +1,11 @@
+"""envdesign_jax: how RL environment design changes what an agent learns, in JAX.
+
+MJX ports of the PyBullet locomotion envs (Hopper, Walker2D, HalfCheetah, Ant, Humanoid) with the
+study's environment-design factors as jittable options, a vmapped TD3, and parity checks.
+"""
+from envdesign_jax.env import EnvState, LocomotionEnv, Transition, load_model, make
+from envdesign_jax.factors import EnvConfig, EnvParams, make_params
+from envdesign_jax.robots import ROBOTS, RobotSpec, get_robot
+
+__all__ = ["make", "LocomotionEnv", "EnvState", "Transition", "EnvConfig", "EnvParams",
+           "make_params", "ROBOTS", "RobotSpec", "get_robot", "load_model"]

@@ -1,0 +1,171 @@
+"""Tiny pure-JAX envs with known answers, for testing the agent (same interface as env.py).
+
+Each env has ``observation_size``, ``action_size``, ``default_params``, ``episode_length`` and the
+pure methods ``reset_state(params, key)``, ``step_state(params, state, action)`` and
+``autoreset_step(params, state, action) -> (state, Transition)`` of ``envdesign_jax.env``:
+
+* ``ConstantReward``: one-step episodes, reward ``params.reward`` whatever the action: Q = r.
+* ``OneStep``: one-step episodes, obs s in {-1, +1}, reward s - (a - s/2)^2: Q(s, a) is that
+  reward, the best action is s/2.
+* ``DiscountedChain``: reward r every step, obs [t / T], never falls, time limit T (or a natural
+  ending at T with ``terminal_end=True``). With infinite bootstrap Q = r / (1 - gamma); with the
+  time limit terminal Q(t) = r (1 - gamma^(T - t)) / (1 - gamma).
+* ``PointMass``: a velocity-controlled point in the plane, reward -|p|, 50-step episodes; a
+  policy that heads for the origin scores far above random actions (the learning smoke test).
+"""
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+
+@struct.dataclass
+class ProbeState:
+  """obs [obs]; reward []; terminated, truncated [] float32 0/1; t [] int32; key; info {}."""
+
+  obs: jax.Array
+  reward: jax.Array
+  terminated: jax.Array
+  truncated: jax.Array
+  t: jax.Array
+  key: jax.Array
+  info: dict
+  pos: jax.Array  # the hidden physical state (PointMass position; the obs for the others)
+
+
+@struct.dataclass
+class ProbeTransition:
+  obs: jax.Array
+  reward: jax.Array
+  terminated: jax.Array
+  truncated: jax.Array
+  info: dict
+
+
+@struct.dataclass
+class ProbeParams:
+  """Traced probe factors: reward scale, action scale (PointMass speed)."""
+
+  reward: jax.Array = 1.0
+  action_scale: jax.Array = 1.0
+
+
+def _f(x):
+  return jnp.asarray(x, jnp.float32)
+
+
+class _ProbeEnv:
+  observation_size: int = 1
+  action_size: int = 1
+  episode_length: int = 1
+
+  @property
+  def default_params(self) -> ProbeParams:
+    return ProbeParams(reward=_f(1.0), action_scale=_f(1.0))
+
+  def _first_obs(self, params, key):
+    raise NotImplementedError
+
+  def _step(self, params, state, action):
+    """Returns (next pos, obs, reward, fell)."""
+    raise NotImplementedError
+
+  def reset_state(self, params, key) -> ProbeState:
+    key, sub = jax.random.split(key)
+    pos, obs = self._first_obs(params, sub)
+    z = _f(0.0)
+    return ProbeState(obs=obs, reward=z, terminated=z, truncated=z, t=jnp.zeros((), jnp.int32),
+                      key=key, info={"reward": z}, pos=pos)
+
+  def step_state(self, params, state, action) -> ProbeState:
+    action = jnp.asarray(action, jnp.float32)
+    if action.shape != (self.action_size,):
+      raise ValueError(f"action must have shape ({self.action_size},), got {action.shape}")
+    pos, obs, r, fell = self._step(params, state, action)
+    t = state.t + 1
+    terminated = fell
+    truncated = (t >= self.episode_length) & ~terminated
+    return state.replace(obs=obs, reward=_f(r), terminated=_f(terminated),
+                         truncated=_f(truncated), t=t, info={"reward": _f(r)}, pos=pos)
+
+  def autoreset_step(self, params, state, action):
+    s = self.step_state(params, state, action)
+    tr = ProbeTransition(obs=s.obs, reward=s.reward, terminated=s.terminated,
+                         truncated=s.truncated, info=s.info)
+    done = (s.terminated + s.truncated) > 0
+    fresh = self.reset_state(params, s.key)
+    return jax.tree.map(lambda a, b: jnp.where(done, a, b), fresh, s), tr
+
+
+class ConstantReward(_ProbeEnv):
+  """One-step episodes with reward ``params.reward``: Q(s, a) = r."""
+
+  def _first_obs(self, params, key):
+    return jnp.ones((1,)), jnp.ones((1,))
+
+  def _step(self, params, state, action):
+    return state.pos, state.obs, params.reward, jnp.asarray(True)
+
+
+class OneStep(_ProbeEnv):
+  """One-step episodes, s in {-1, +1}, reward r * (s - (a - s/2)^2): Q depends on s and a."""
+
+  def _first_obs(self, params, key):
+    s = jnp.where(jax.random.bernoulli(key), 1.0, -1.0) * jnp.ones((1,))
+    return s, s
+
+  def _step(self, params, state, action):
+    s = state.obs[0]
+    r = params.reward * (s - (action[0] - 0.5 * s) ** 2)
+    return state.pos, state.obs, r, jnp.asarray(True)
+
+
+class DiscountedChain(_ProbeEnv):
+  """Reward ``params.reward`` per step, obs [t / T], time limit T = ``length``."""
+
+  def __init__(self, length: int = 5, terminal_end: bool = False):
+    if length < 1:
+      raise ValueError(f"length must be >= 1, got {length}")
+    self.episode_length = length
+    self.terminal_end = terminal_end
+
+  def _first_obs(self, params, key):
+    return jnp.zeros((1,)), jnp.zeros((1,))
+
+  def _step(self, params, state, action):
+    t = state.t + 1
+    obs = jnp.full((1,), t / self.episode_length, jnp.float32)
+    fell = (t >= self.episode_length) & self.terminal_end
+    return obs, obs, params.reward, fell
+
+
+class PointMass(_ProbeEnv):
+  """A point in [-1, 1]^2 moved by 0.1 * action_scale * a per step, reward -|p'|, T = 50."""
+
+  observation_size = 2
+  action_size = 2
+
+  def __init__(self, length: int = 50):
+    self.episode_length = length
+
+  def _first_obs(self, params, key):
+    p = jax.random.uniform(key, (2,), minval=-1.0, maxval=1.0)
+    return p, p
+
+  def _step(self, params, state, action):
+    a = jnp.clip(action, -1.0, 1.0)
+    p = jnp.clip(state.pos + 0.1 * params.action_scale * a, -1.0, 1.0)
+    r = -jnp.sqrt(jnp.sum(p ** 2) + 1e-12) * params.reward
+    return p, p, r, jnp.asarray(False)
+
+
+PROBE_ENVS = {"constant": ConstantReward, "one_step": OneStep, "chain": DiscountedChain,
+              "point_mass": PointMass}
+
+
+def make_probe(name: str, **kwargs):
+  """The probe env ``name`` (constant, one_step, chain, point_mass)."""
+  if name not in PROBE_ENVS:
+    raise ValueError(f"unknown probe env {name!r}; known: {sorted(PROBE_ENVS)}")
+  return PROBE_ENVS[name](**kwargs)

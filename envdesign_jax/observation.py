@@ -1,0 +1,57 @@
+"""What the agent sees: the originals' ``calc_state`` recomputed from MJX data.
+
+PyBullet reports a link's pose as its centre of mass and inertial-frame orientation
+(``getLinkState``'s first two entries); the port reads the same points from MuJoCo as
+``xipos`` / ``ximat`` of the body, whose explicit ``<inertial>`` frames are copied from PyBullet.
+"""
+from __future__ import annotations
+
+import jax.numpy as jnp
+
+WALK_TARGET = (1000.0, 0.0)   # walk_target_x, walk_target_y of WalkerBase
+OBS_CLIP = 5.0
+
+
+def euler_from_matrix(mat):
+  """Roll, pitch, yaw of a 3x3 rotation, as pybullet.getEulerFromQuaternion computes them.
+
+  R = Rz(yaw) Ry(pitch) Rx(roll); pitch is clamped to +-pi/2 where |sin(pitch)| >= 0.99999.
+  """
+  sarg = -mat[2, 0]
+  pitch = jnp.where(sarg <= -0.99999, -0.5 * jnp.pi,
+                    jnp.where(sarg >= 0.99999, 0.5 * jnp.pi,
+                              jnp.arcsin(jnp.clip(sarg, -1.0, 1.0))))
+  roll = jnp.arctan2(mat[2, 1], mat[2, 2])
+  yaw = jnp.arctan2(mat[1, 0], mat[0, 0])
+  return roll, pitch, yaw
+
+
+def point_velocity(cvel, subtree_com_root, point):
+  """World linear velocity of ``point`` fixed on a body, from MuJoCo's com-based ``cvel``."""
+  return cvel[3:] + jnp.cross(cvel[:3], point - subtree_com_root)
+
+
+def joint_features(q, qdot, lo, hi):
+  """[2(q - mid)/(hi - lo), 0.1 qdot] per actuated joint, shape [2 * n]; also the two halves."""
+  pos = 2.0 * (q - 0.5 * (lo + hi)) / (hi - lo)
+  speed = 0.1 * qdot
+  return jnp.stack([pos, speed], axis=-1).reshape(-1), pos, speed
+
+
+def base_features(torso_z, initial_z, body_xy, rpy, torso_vel):
+  """The eight ``more`` entries of calc_state: height, angle to target, velocity, roll, pitch."""
+  roll, pitch, yaw = rpy
+  theta = jnp.arctan2(WALK_TARGET[1] - body_xy[1], WALK_TARGET[0] - body_xy[0])
+  angle_to_target = theta - yaw
+  c, s = jnp.cos(-yaw), jnp.sin(-yaw)
+  vx = c * torso_vel[0] - s * torso_vel[1]
+  vy = s * torso_vel[0] + c * torso_vel[1]
+  vz = torso_vel[2]
+  return jnp.stack([torso_z - initial_z, jnp.sin(angle_to_target), jnp.cos(angle_to_target),
+                    0.3 * vx, 0.3 * vy, 0.3 * vz, roll, pitch])
+
+
+def assemble(more, joints, feet_contact):
+  """Concatenates the features and clips to [-5, 5] as the originals do."""
+  parts = [more, joints] + ([feet_contact] if feet_contact is not None else [])
+  return jnp.clip(jnp.concatenate(parts), -OBS_CLIP, OBS_CLIP)

@@ -1,0 +1,237 @@
+"""The MJX ports: sizes, purity, the originals' reward/alive rules, resets, stability, bad input."""
+import functools
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import envdesign_jax as E
+from envdesign_jax import observation, reward
+
+ROBOTS = ["hopper", "walker2d", "halfcheetah", "ant", "humanoid"]
+DIMS = {"hopper": (15, 3), "walker2d": (22, 6), "halfcheetah": (26, 6), "ant": (28, 8),
+        "humanoid": (44, 17)}
+
+
+@functools.lru_cache(maxsize=None)
+def compiled(robot):
+  """One env and its jitted, vmapped reset/step/rollout per robot, shared by every test."""
+  env = E.make(robot)
+  reset = jax.jit(jax.vmap(env.reset_state))
+  step = jax.jit(jax.vmap(env.step_state))
+
+  @functools.partial(jax.jit, static_argnums=3)
+  def rollout(params, state, key, n):
+    def body(s, k):
+      a = jax.random.uniform(k, (s.obs.shape[0], env.action_size), minval=-1, maxval=1)
+      s2 = jax.vmap(env.step_state)(params, s, a)
+      return s2, (s2.obs, s2.reward, s2.terminated, s2.info, s2.data.qpos)
+    return jax.lax.scan(body, state, jax.random.split(key, n))
+
+  return env, reset, step, rollout
+
+
+def batch_params(env, n):
+  return jax.tree.map(lambda x: jnp.broadcast_to(x, (n,)), env.default_params)
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_dimensions(robot):
+  env, reset, _, _ = compiled(robot)
+  assert (env.observation_size, env.action_size) == DIMS[robot]
+  s = reset(batch_params(env, 2), jax.random.split(jax.random.PRNGKey(0), 2))
+  assert s.obs.shape == (2, DIMS[robot][0])
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_random_rollout_finite_deterministic_reward_is_sum(robot):
+  """1000 random-action steps stay finite; the same key gives the same rollout; r = sum(terms)."""
+  env, reset, _, rollout = compiled(robot)
+  n = 2
+  params = batch_params(env, n)
+  s0 = reset(params, jax.random.split(jax.random.PRNGKey(1), n))
+  _, (obs, rew, term, info, qpos) = rollout(params, s0, jax.random.PRNGKey(2), 1000)
+  assert np.all(np.isfinite(np.asarray(qpos)))
+  assert np.all(np.isfinite(np.asarray(obs))) and np.all(np.abs(np.asarray(obs)) <= 5.0)
+  total = sum(np.asarray(info[k], np.float64) for k in reward.TERMS)
+  np.testing.assert_allclose(np.asarray(rew), total, rtol=1e-5, atol=1e-5)
+  _, (obs2, *_) = rollout(params, s0, jax.random.PRNGKey(2), 1000)
+  np.testing.assert_array_equal(np.asarray(obs), np.asarray(obs2))
+  if robot == "halfcheetah":
+    assert not np.any(np.asarray(term)), "HalfCheetah never terminates"
+
+
+@pytest.mark.parametrize("robot", ["hopper", "ant"])
+def test_reset_in_range_and_root_fixed(robot):
+  env, reset, _, _ = compiled(robot)
+  n = 256
+  s = reset(batch_params(env, n), jax.random.split(jax.random.PRNGKey(3), n))
+  m = env.model
+  q = np.asarray(s.data.qpos)[:, m.act_qpos]
+  assert q.min() >= -0.1 and q.max() <= 0.1
+  assert q.min() < -0.09 and q.max() > 0.09, "samples should fill U(-0.1, 0.1)"
+  root = np.delete(np.asarray(s.data.qpos), m.act_qpos, axis=1)
+  np.testing.assert_allclose(root, np.broadcast_to(m.mj.qpos0[np.setdiff1d(
+      np.arange(m.mj.nq), m.act_qpos)], root.shape), atol=1e-7)
+  assert np.all(np.asarray(s.data.qvel) == 0)
+  # right after reset the contact flags are 0 and the height term is 0
+  nf = len(env.spec.feet)
+  assert np.all(np.asarray(s.obs)[:, -nf:] == 0) and np.allclose(np.asarray(s.obs)[:, 0], 0)
+
+
+def test_kappa_spreads_over_joint_ranges():
+  env, reset, _, _ = compiled("hopper")
+  n = 512
+  params = batch_params(env, n).replace(kappa=jnp.ones((n,)))
+  s = reset(params, jax.random.split(jax.random.PRNGKey(4), n))
+  q = np.asarray(s.data.qpos)[:, env.model.act_qpos]
+  lo, hi = env.model.act_lo, env.model.act_hi
+  assert np.all(q >= lo - 1e-6) and np.all(q <= hi + 1e-6)
+  assert np.all(q.min(0) < lo + 0.1 * (hi - lo)) and np.all(q.max(0) > hi - 0.1 * (hi - lo))
+
+
+def test_jit_vmap_over_params_and_keys():
+  env, reset, step, _ = compiled("hopper")
+  n = 3
+  params = batch_params(env, n).replace(torque_scale=jnp.array([0.5, 1.0, 2.0]))
+  key = jax.random.PRNGKey(5)
+  s = reset(params, jnp.stack([key] * n))        # same key: same initial state in each slot
+  a = jnp.ones((n, env.action_size))
+  s1 = step(params, s, a)
+  dq = np.asarray(s1.data.qvel)[:, env.model.act_dof]
+  # identical states, torque scaled 0.5 / 1 / 2: the joint speed changes differ
+  assert not np.allclose(dq[0], dq[1]) and not np.allclose(dq[1], dq[2])
+  # the vmapped result equals the unbatched one
+  one = jax.jit(env.step_state)(env.default_params.replace(torque_scale=jnp.float32(2.0)),
+                                jax.tree.map(lambda x: x[2], s), a[2])
+  np.testing.assert_allclose(np.asarray(one.obs), np.asarray(s1.obs)[2], rtol=1e-5, atol=1e-5)
+
+
+def test_alive_rules_hand_values():
+  spec = E.get_robot("hopper")
+  assert bool(reward.is_alive(spec, 1.0, 0.5, jnp.zeros(1)))
+  assert not bool(reward.is_alive(spec, 0.79, 0.0, jnp.zeros(1)))
+  assert not bool(reward.is_alive(spec, 1.0, -1.01, jnp.zeros(1)))
+  ant = E.get_robot("ant")
+  assert bool(reward.is_alive(ant, 0.27, 3.0, jnp.zeros(4)))
+  assert not bool(reward.is_alive(ant, 0.25, 0.0, jnp.zeros(4)))
+  hum = E.get_robot("humanoid")
+  assert bool(reward.is_alive(hum, 0.79, 0.0, jnp.zeros(2)))
+  assert not bool(reward.is_alive(hum, 0.77, 0.0, jnp.zeros(2)))
+  hc = E.get_robot("halfcheetah")
+  assert bool(reward.is_alive(hc, 0.0, 0.9, jnp.array([1., 0, 0, 1, 0, 0])))   # feet may touch
+  for i in (1, 2, 4, 5):
+    assert not bool(reward.is_alive(hc, 0.0, 0.0, jnp.zeros(6).at[i].set(1.0)))
+  assert not bool(reward.is_alive(hc, 0.0, 1.2, jnp.zeros(6)))
+
+
+def test_hopper_low_torso_terminates_and_pays_minus_one():
+  env, reset, step, _ = compiled("hopper")
+  params = batch_params(env, 1)
+  s = reset(params, jax.random.split(jax.random.PRNGKey(6), 1))
+  qpos = s.data.qpos.at[:, 1].set(-0.6)        # ignore2: torso COM from 1.25 m down to 0.65 m
+  s = s.replace(data=s.data.replace(qpos=qpos))
+  s1 = step(params, s, jnp.zeros((1, env.action_size)))
+  assert float(s1.terminated[0]) == 1.0 and float(s1.info["alive"][0]) == -1.0
+  assert float(s1.truncated[0]) == 0.0
+
+
+def test_halfcheetah_knee_contact_pays_minus_one_but_never_terminates():
+  env, reset, step, _ = compiled("halfcheetah")
+  params = batch_params(env, 1)
+  s = reset(params, jax.random.split(jax.random.PRNGKey(7), 1))
+  s = s.replace(feet_contact=s.feet_contact.at[:, 1].set(1.0))   # fshin touched last step
+  s1 = step(params, s, jnp.zeros((1, 6)))
+  assert float(s1.info["alive"][0]) == -1.0 and float(s1.terminated[0]) == 0.0
+  assert float(s1.obs[0, -5]) == 1.0, "the observation shows last step's flags (one-step lag)"
+
+
+def test_survival_bonus_and_humanoid_default():
+  assert float(E.make("humanoid").default_params.survival_bonus) == 2.0
+  env, reset, step, _ = compiled("hopper")
+  params = batch_params(env, 1).replace(survival_bonus=jnp.array([5.0]))
+  s = reset(params, jax.random.split(jax.random.PRNGKey(8), 1))
+  s1 = step(params, s, jnp.zeros((1, 3)))
+  assert float(s1.info["alive"][0]) == 5.0
+
+
+def test_time_limit_truncates():
+  env = E.make("hopper", episode_length=3)
+  s = env.reset_state(env.default_params, jax.random.PRNGKey(9))
+  step = jax.jit(env.step_state)
+  for _ in range(3):
+    s = step(env.default_params, s, jnp.zeros(3))
+  assert float(s.truncated) == 1.0 and float(s.terminated) == 0.0 and int(s.t) == 3
+
+
+def test_autoreset_keeps_true_next_obs():
+  env = E.make("hopper", episode_length=2)
+  p = env.default_params
+  s = env.reset_state(p, jax.random.PRNGKey(10))
+  f = jax.jit(env.autoreset_step)
+  s, tr = f(p, s, jnp.zeros(3))
+  assert int(s.t) == 1
+  s, tr = f(p, s, jnp.zeros(3))
+  assert float(tr.truncated) == 1.0 and int(s.t) == 0
+  assert not np.allclose(np.asarray(tr.obs), np.asarray(s.obs))
+
+
+def test_nonfinite_action_ends_episode_without_touching_physics():
+  env, reset, step, _ = compiled("hopper")
+  params = batch_params(env, 1)
+  s = reset(params, jax.random.split(jax.random.PRNGKey(11), 1))
+  s1 = step(params, s, jnp.array([[0.0, jnp.nan, 0.0]]))
+  assert float(s1.terminated[0]) == 1.0 and float(s1.info["nonfinite_action"][0]) == 1.0
+  assert float(s1.reward[0]) == 0.0
+  np.testing.assert_array_equal(np.asarray(s1.data.qpos), np.asarray(s.data.qpos))
+  np.testing.assert_array_equal(np.asarray(s1.obs), np.asarray(s.obs))
+
+
+def test_bad_inputs_raise_clear_errors():
+  with pytest.raises(ValueError, match="known robots: ant, halfcheetah, hopper, humanoid"):
+    E.make("cheetah")
+  with pytest.raises(ValueError, match=r"kappa must be a number in \[0, 1\], got 1.5"):
+    E.make("hopper", kappa=1.5)
+  with pytest.raises(ValueError, match="torque_scale must be"):
+    E.make("hopper", torque_scale=0.0)
+  with pytest.raises(ValueError, match="unknown env option"):
+    E.make("hopper", kapa=0.1)
+  env = E.make("hopper")
+  s = env.reset_state(env.default_params, jax.random.PRNGKey(0))
+  with pytest.raises(ValueError, match=r"action must have shape \(3,\), got \(4,\)"):
+    env.step_state(env.default_params, s, jnp.zeros(4))
+
+
+def test_euler_matches_bullet_formula_float64():
+  """pybullet.getEulerFromQuaternion's formulas, recomputed in float64 from a quaternion."""
+  rng = np.random.default_rng(0)
+  for _ in range(20):
+    q = rng.normal(size=4); q /= np.linalg.norm(q)
+    w, x, y, z = q
+    roll = np.arctan2(2 * (y * z + w * x), w * w - x * x - y * y + z * z)
+    pitch = np.arcsin(np.clip(-2 * (x * z - w * y), -1, 1))
+    yaw = np.arctan2(2 * (x * y + w * z), w * w + x * x - y * y - z * z)
+    mat = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                    [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                    [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    got = observation.euler_from_matrix(jnp.asarray(mat, jnp.float32))
+    np.testing.assert_allclose(np.array(got), [roll, pitch, yaw], atol=2e-5)
+
+
+def test_progress_is_potential_difference_float64():
+  dt = 0.0165
+  a, b = np.array([0.3, -0.02]), np.array([0.33, -0.01])
+  pot = lambda p: -np.hypot(1000 - p[0], 0 - p[1]) / dt
+  want = pot(b) - pot(a)
+  got = float(reward.progress(jnp.asarray(a, jnp.float32), jnp.asarray(b, jnp.float32), dt))
+  assert abs(got - want) < 1e-4 * max(1, abs(want))
+
+
+def test_electricity_and_joint_limit_costs_hand_values():
+  a = jnp.array([1.0, -0.5, 2.0])
+  speed = jnp.array([0.1, 0.2, -0.3])
+  want = -2.0 * np.mean([0.1, 0.1, 0.6]) - 0.1 * np.mean([1.0, 0.25, 4.0])
+  assert abs(float(reward.electricity(a, speed, 1.0)) - want) < 1e-6
+  assert abs(float(reward.electricity(a, speed, 4.25)) - 4.25 * want) < 1e-5
+  assert abs(float(reward.joints_at_limit(jnp.array([0.995, -1.2, 0.5]))) + 0.2) < 1e-7
