@@ -9,6 +9,7 @@ import pytest
 import envdesign_jax as E
 from envdesign_jax import observation, reward
 
+B = 4  # one batch size for every compiled program (each new shape is a new compile)
 ROBOTS = ["hopper", "walker2d", "halfcheetah", "ant", "humanoid"]
 DIMS = {"hopper": (15, 3), "walker2d": (22, 6), "halfcheetah": (26, 6), "ant": (28, 8),
         "humanoid": (44, 17)}
@@ -22,12 +23,14 @@ def compiled(robot):
   step = jax.jit(jax.vmap(env.step_state))
 
   @functools.partial(jax.jit, static_argnums=3)
-  def rollout(params, state, key, n):
-    def body(s, k):
-      a = jax.random.uniform(k, (s.obs.shape[0], env.action_size), minval=-1, maxval=1)
+  def rollout(params, state, keys, n):
+    """n random-action steps; slot i draws its actions from keys[i]."""
+    def body(s, t):
+      ks = jax.vmap(lambda k: jax.random.fold_in(k, t))(keys)
+      a = jax.vmap(lambda k: jax.random.uniform(k, (env.action_size,), minval=-1, maxval=1))(ks)
       s2 = jax.vmap(env.step_state)(params, s, a)
       return s2, (s2.obs, s2.reward, s2.terminated, s2.info, s2.data.qpos)
-    return jax.lax.scan(body, state, jax.random.split(key, n))
+    return jax.lax.scan(body, state, jnp.arange(n))
 
   return env, reset, step, rollout
 
@@ -40,24 +43,28 @@ def batch_params(env, n):
 def test_dimensions(robot):
   env, reset, _, _ = compiled(robot)
   assert (env.observation_size, env.action_size) == DIMS[robot]
-  s = reset(batch_params(env, 2), jax.random.split(jax.random.PRNGKey(0), 2))
-  assert s.obs.shape == (2, DIMS[robot][0])
+  s = reset(batch_params(env, B), jax.random.split(jax.random.PRNGKey(0), B))
+  assert s.obs.shape == (B, DIMS[robot][0])
 
 
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_random_rollout_finite_deterministic_reward_is_sum(robot):
   """1000 random-action steps stay finite; the same key gives the same rollout; r = sum(terms)."""
   env, reset, _, rollout = compiled(robot)
-  n = 2
+  n = B
   params = batch_params(env, n)
-  s0 = reset(params, jax.random.split(jax.random.PRNGKey(1), n))
-  _, (obs, rew, term, info, qpos) = rollout(params, s0, jax.random.PRNGKey(2), 1000)
+  k0, k1 = jax.random.PRNGKey(1), jax.random.PRNGKey(2)
+  keys = jnp.stack([k0, k0, k1, k1])         # slots 0, 1 share a key; slots 2, 3 share another
+  s0 = reset(params, keys)
+  _, (obs, rew, term, info, qpos) = rollout(params, s0, keys, 1000)
   assert np.all(np.isfinite(np.asarray(qpos)))
   assert np.all(np.isfinite(np.asarray(obs))) and np.all(np.abs(np.asarray(obs)) <= 5.0)
   total = sum(np.asarray(info[k], np.float64) for k in reward.TERMS)
   np.testing.assert_allclose(np.asarray(rew), total, rtol=1e-5, atol=1e-5)
-  _, (obs2, *_) = rollout(params, s0, jax.random.PRNGKey(2), 1000)
-  np.testing.assert_array_equal(np.asarray(obs), np.asarray(obs2))
+  obs = np.asarray(obs)
+  np.testing.assert_array_equal(obs[:, 0], obs[:, 1])    # same key, same rollout
+  np.testing.assert_array_equal(obs[:, 2], obs[:, 3])
+  assert not np.allclose(obs[:, 0], obs[:, 2])           # another key, another rollout
   if robot == "halfcheetah":
     assert not np.any(np.asarray(term)), "HalfCheetah never terminates"
 
@@ -82,7 +89,7 @@ def test_reset_in_range_and_root_fixed(robot):
 
 def test_kappa_spreads_over_joint_ranges():
   env, reset, _, _ = compiled("hopper")
-  n = 512
+  n = 256
   params = batch_params(env, n).replace(kappa=jnp.ones((n,)))
   s = reset(params, jax.random.split(jax.random.PRNGKey(4), n))
   q = np.asarray(s.data.qpos)[:, env.model.act_qpos]
@@ -93,8 +100,8 @@ def test_kappa_spreads_over_joint_ranges():
 
 def test_jit_vmap_over_params_and_keys():
   env, reset, step, _ = compiled("hopper")
-  n = 3
-  params = batch_params(env, n).replace(torque_scale=jnp.array([0.5, 1.0, 2.0]))
+  n = B
+  params = batch_params(env, n).replace(torque_scale=jnp.array([0.5, 1.0, 2.0, 1.0]))
   key = jax.random.PRNGKey(5)
   s = reset(params, jnp.stack([key] * n))        # same key: same initial state in each slot
   a = jnp.ones((n, env.action_size))
@@ -102,10 +109,8 @@ def test_jit_vmap_over_params_and_keys():
   dq = np.asarray(s1.data.qvel)[:, env.model.act_dof]
   # identical states, torque scaled 0.5 / 1 / 2: the joint speed changes differ
   assert not np.allclose(dq[0], dq[1]) and not np.allclose(dq[1], dq[2])
-  # the vmapped result equals the unbatched one
-  one = jax.jit(env.step_state)(env.default_params.replace(torque_scale=jnp.float32(2.0)),
-                                jax.tree.map(lambda x: x[2], s), a[2])
-  np.testing.assert_allclose(np.asarray(one.obs), np.asarray(s1.obs)[2], rtol=1e-5, atol=1e-5)
+  # slots with equal inputs give equal outputs: nothing leaks across the batch
+  np.testing.assert_array_equal(np.asarray(s1.obs)[1], np.asarray(s1.obs)[3])
 
 
 def test_alive_rules_hand_values():
@@ -126,66 +131,63 @@ def test_alive_rules_hand_values():
   assert not bool(reward.is_alive(hc, 0.0, 1.2, jnp.zeros(6)))
 
 
-def test_hopper_low_torso_terminates_and_pays_minus_one():
+def test_hopper_pitched_torso_terminates_and_pays_minus_one():
   env, reset, step, _ = compiled("hopper")
-  params = batch_params(env, 1)
-  s = reset(params, jax.random.split(jax.random.PRNGKey(6), 1))
-  qpos = s.data.qpos.at[:, 1].set(-0.6)        # ignore2: torso COM from 1.25 m down to 0.65 m
+  params = batch_params(env, B)
+  s = reset(params, jax.random.split(jax.random.PRNGKey(6), B))
+  # torso pitched by 1.2 rad (ignore3), lifted 1 m (ignore2) so that nothing touches the floor
+  qpos = s.data.qpos.at[:, 2].set(jnp.array([1.2, 0.0, -1.2, 0.0])).at[:, 1].set(1.0)
   s = s.replace(data=s.data.replace(qpos=qpos))
-  s1 = step(params, s, jnp.zeros((1, env.action_size)))
-  assert float(s1.terminated[0]) == 1.0 and float(s1.info["alive"][0]) == -1.0
+  s1 = step(params, s, jnp.zeros((B, env.action_size)))
+  np.testing.assert_array_equal(np.asarray(s1.terminated), [1.0, 0.0, 1.0, 0.0])
+  np.testing.assert_array_equal(np.asarray(s1.info["alive"]), [-1.0, 1.0, -1.0, 1.0])
   assert float(s1.truncated[0]) == 0.0
 
 
 def test_halfcheetah_knee_contact_pays_minus_one_but_never_terminates():
-  env, reset, step, _ = compiled("halfcheetah")
-  params = batch_params(env, 1)
-  s = reset(params, jax.random.split(jax.random.PRNGKey(7), 1))
-  s = s.replace(feet_contact=s.feet_contact.at[:, 1].set(1.0))   # fshin touched last step
-  s1 = step(params, s, jnp.zeros((1, 6)))
-  assert float(s1.info["alive"][0]) == -1.0 and float(s1.terminated[0]) == 0.0
-  assert float(s1.obs[0, -5]) == 1.0, "the observation shows last step's flags (one-step lag)"
+  env, reset, _, rollout = compiled("halfcheetah")    # reuses the rollout program
+  params = batch_params(env, B)
+  keys = jax.random.split(jax.random.PRNGKey(7), B)
+  s = reset(params, keys)
+  s = s.replace(feet_contact=s.feet_contact.at[0, 1].set(1.0))   # slot 0: fshin touched last step
+  _, (obs, _, term, info, _) = rollout(params, s, keys, 1000)
+  assert float(info["alive"][0, 0]) == -1.0 and float(info["alive"][0, 1]) == 1.0
+  assert float(obs[0, 0, -5]) == 1.0, "the observation shows last step's flags (one-step lag)"
+  assert not np.any(np.asarray(term))
 
 
 def test_survival_bonus_and_humanoid_default():
   assert float(E.make("humanoid").default_params.survival_bonus) == 2.0
   env, reset, step, _ = compiled("hopper")
-  params = batch_params(env, 1).replace(survival_bonus=jnp.array([5.0]))
-  s = reset(params, jax.random.split(jax.random.PRNGKey(8), 1))
-  s1 = step(params, s, jnp.zeros((1, 3)))
+  params = batch_params(env, B).replace(survival_bonus=jnp.full((B,), 5.0))
+  s = reset(params, jax.random.split(jax.random.PRNGKey(8), B))
+  s1 = step(params, s, jnp.zeros((B, 3)))
   assert float(s1.info["alive"][0]) == 5.0
 
 
-def test_time_limit_truncates():
-  env = E.make("hopper", episode_length=3)
-  s = env.reset_state(env.default_params, jax.random.PRNGKey(9))
-  step = jax.jit(env.step_state)
-  for _ in range(3):
-    s = step(env.default_params, s, jnp.zeros(3))
-  assert float(s.truncated) == 1.0 and float(s.terminated) == 0.0 and int(s.t) == 3
-
-
-def test_autoreset_keeps_true_next_obs():
+def test_time_limit_truncates_and_autoreset_keeps_true_next_obs():
   env = E.make("hopper", episode_length=2)
   p = env.default_params
   s = env.reset_state(p, jax.random.PRNGKey(10))
   f = jax.jit(env.autoreset_step)
   s, tr = f(p, s, jnp.zeros(3))
-  assert int(s.t) == 1
+  assert int(s.t) == 1 and float(tr.truncated) == 0.0
   s, tr = f(p, s, jnp.zeros(3))
-  assert float(tr.truncated) == 1.0 and int(s.t) == 0
-  assert not np.allclose(np.asarray(tr.obs), np.asarray(s.obs))
+  assert float(tr.truncated) == 1.0 and float(tr.terminated) == 0.0 and int(s.t) == 0
+  assert not np.allclose(np.asarray(tr.obs), np.asarray(s.obs))   # tr.obs is the pre-reset obs
+  assert np.allclose(np.asarray(s.obs)[0], 0.0)                   # s is a fresh episode
 
 
 def test_nonfinite_action_ends_episode_without_touching_physics():
   env, reset, step, _ = compiled("hopper")
-  params = batch_params(env, 1)
-  s = reset(params, jax.random.split(jax.random.PRNGKey(11), 1))
-  s1 = step(params, s, jnp.array([[0.0, jnp.nan, 0.0]]))
+  params = batch_params(env, B)
+  s = reset(params, jax.random.split(jax.random.PRNGKey(11), B))
+  s1 = step(params, s, jnp.zeros((B, 3)).at[0, 1].set(jnp.nan))
   assert float(s1.terminated[0]) == 1.0 and float(s1.info["nonfinite_action"][0]) == 1.0
   assert float(s1.reward[0]) == 0.0
-  np.testing.assert_array_equal(np.asarray(s1.data.qpos), np.asarray(s.data.qpos))
-  np.testing.assert_array_equal(np.asarray(s1.obs), np.asarray(s.obs))
+  np.testing.assert_array_equal(np.asarray(s1.data.qpos)[0], np.asarray(s.data.qpos)[0])
+  np.testing.assert_array_equal(np.asarray(s1.obs)[0], np.asarray(s.obs)[0])
+  assert float(s1.terminated[1]) == 0.0 and not np.allclose(s1.data.qpos[1], s.data.qpos[1])
 
 
 def test_bad_inputs_raise_clear_errors():

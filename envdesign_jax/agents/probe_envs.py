@@ -8,8 +8,10 @@ pure methods ``reset_state(params, key)``, ``step_state(params, state, action)``
 * ``OneStep``: one-step episodes, obs s in {-1, +1}, reward s - (a - s/2)^2: Q(s, a) is that
   reward, the best action is s/2.
 * ``DiscountedChain``: reward r every step, obs [t / T], never falls, time limit T (or a natural
-  ending at T with ``terminal_end=True``). With infinite bootstrap Q = r / (1 - gamma); with the
-  time limit terminal Q(t) = r (1 - gamma^(T - t)) / (1 - gamma).
+  ending at T with ``terminal = 1``); T and terminal are traced params, so one program covers
+  several chains. With infinite bootstrap Q = r / (1 - gamma); with the time limit terminal
+  Q(t) = r (1 - gamma^(T - t)) / (1 - gamma). T = 1 with terminal = 1 is a one-step
+  constant-reward env again.
 * ``PointMass``: a velocity-controlled point in the plane, reward -|p|, 50-step episodes; a
   policy that heads for the origin scores far above random actions (the learning smoke test).
 """
@@ -45,10 +47,13 @@ class ProbeTransition:
 
 @struct.dataclass
 class ProbeParams:
-  """Traced probe factors: reward scale, action scale (PointMass speed)."""
+  """Traced probe factors: reward (scale), action_scale (PointMass speed), length and terminal
+  (DiscountedChain: its time limit T, and 1 if the ending at T is a natural one)."""
 
   reward: jax.Array = 1.0
   action_scale: jax.Array = 1.0
+  length: jax.Array = 1.0
+  terminal: jax.Array = 0.0
 
 
 def _f(x):
@@ -62,7 +67,11 @@ class _ProbeEnv:
 
   @property
   def default_params(self) -> ProbeParams:
-    return ProbeParams(reward=_f(1.0), action_scale=_f(1.0))
+    return ProbeParams(reward=_f(1.0), action_scale=_f(1.0), length=_f(self.episode_length),
+                       terminal=_f(0.0))
+
+  def _time_limit(self, params, t):
+    return t >= self.episode_length
 
   def _first_obs(self, params, key):
     raise NotImplementedError
@@ -85,7 +94,7 @@ class _ProbeEnv:
     pos, obs, r, fell = self._step(params, state, action)
     t = state.t + 1
     terminated = fell
-    truncated = (t >= self.episode_length) & ~terminated
+    truncated = self._time_limit(params, t) & ~terminated
     return state.replace(obs=obs, reward=_f(r), terminated=_f(terminated),
                          truncated=_f(truncated), t=t, info={"reward": _f(r)}, pos=pos)
 
@@ -122,21 +131,29 @@ class OneStep(_ProbeEnv):
 
 
 class DiscountedChain(_ProbeEnv):
-  """Reward ``params.reward`` per step, obs [t / T], time limit T = ``length``."""
+  """Reward ``params.reward`` per step, obs [t / T], an ending at T = ``params.length`` (a fall
+  if ``params.terminal``, else the time limit). ``max_length`` caps T for evaluations."""
 
-  def __init__(self, length: int = 5, terminal_end: bool = False):
-    if length < 1:
-      raise ValueError(f"length must be >= 1, got {length}")
-    self.episode_length = length
-    self.terminal_end = terminal_end
+  def __init__(self, length: int = 5, terminal_end: bool = False, max_length: int = 1000):
+    if not 1 <= length <= max_length:
+      raise ValueError(f"length must be in [1, max_length={max_length}], got {length}")
+    self.length, self.terminal_end, self.episode_length = length, terminal_end, max_length
+
+  @property
+  def default_params(self) -> ProbeParams:
+    return super().default_params.replace(length=_f(self.length),
+                                          terminal=_f(1.0 if self.terminal_end else 0.0))
+
+  def _time_limit(self, params, t):
+    return (t >= params.length) | (t >= self.episode_length)
 
   def _first_obs(self, params, key):
     return jnp.zeros((1,)), jnp.zeros((1,))
 
   def _step(self, params, state, action):
     t = state.t + 1
-    obs = jnp.full((1,), t / self.episode_length, jnp.float32)
-    fell = (t >= self.episode_length) & self.terminal_end
+    obs = jnp.full((1,), t / params.length, jnp.float32)
+    fell = (t >= params.length) & (params.terminal > 0)
     return obs, obs, params.reward, fell
 
 

@@ -209,7 +209,7 @@ def record(robot, n_steps: int, seed: int = 0, env=None, action_scale: float = 1
   out = []
   while len(out) < n_steps:
     before = get_state(env)
-    a = action_scale * rng.uniform(-1.0, 1.0, n_act)
+    a = (action_scale * rng.uniform(-1.0, 1.0, n_act)).astype(np.float32).astype(np.float64)
     obs, _, done, rewards = step(env, a)
     out.append(Transition(before, a, get_state(env), obs, np.array(rewards), done,
                           foot_floor_distance(env)))

@@ -1,0 +1,450 @@
+"""The host side of a training run: a run folder, checkpoints, resume, curves, a plot, progress.
+
+``train_run`` trains every seed (and every condition) of a run in one vmapped program, one
+jitted call per evaluation period, and between segments of ``segment_evals`` periods writes:
+
+    <run_dir>/config.json      what was run (TD3 config, env options, seeds, conditions)
+    <run_dir>/curves.csv       tidy: one row per condition, seed and evaluation
+    <run_dir>/curves.png       test return, mean +- std over seeds, one line per condition
+    <run_dir>/checkpoints/<n>  orbax: "agent" (actor/critic params, targets, Adam states),
+                               "rest" (replay buffer, env states, keys, counters: what an exact
+                               resume needs; off with checkpoint_buffer=False), "meta" (JSON:
+                               evaluation periods done, the metrics so far)
+    <run_dir>/timing.json      compile and run wall times, steps/s
+
+A call on a folder with a checkpoint of the same run continues from it; the result equals an
+uninterrupted run exactly (same compiled functions, same state, same keys).
+"""
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+import math
+import os
+import shutil
+import time
+from typing import Any, Callable, Sequence
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from envdesign_jax.agents import probe_envs
+from envdesign_jax.agents.td3 import TD3, TD3Config, TRACED_FIELDS, agent_params
+
+METRIC_COLUMNS = ("env_steps", "test_return", "test_return_std", "test_length", "train_return",
+                  "train_episodes", "critic_loss", "actor_loss")
+
+
+# ----------------------------------------------------------------------------------------------
+# Envs and conditions
+# ----------------------------------------------------------------------------------------------
+
+
+def make_env(robot: str, env_kwargs: dict | None = None):
+  """``envdesign_jax.make(robot, **env_kwargs)``, or a probe env for ``probe:<name>``."""
+  env_kwargs = dict(env_kwargs or {})
+  if robot.startswith("probe:"):
+    return probe_envs.make_probe(robot.split(":", 1)[1], **env_kwargs)
+  import envdesign_jax
+  return envdesign_jax.make(robot, **env_kwargs)
+
+
+def _param_fields(params) -> list[str]:
+  return [f.name for f in dataclasses.fields(params)]
+
+
+def _with(params, values: dict):
+  return params.replace(**{k: jnp.asarray(v, jnp.float32) for k, v in values.items()})
+
+
+def _stack(trees):
+  return jax.tree.map(lambda *xs: jnp.stack([jnp.asarray(x) for x in xs]), *trees)
+
+
+def condition_params(env, config: TD3Config, eval_kwargs: dict | None,
+                     conditions: Sequence[dict] | None):
+  """(train_params, eval_params, agent_params), each with a leading condition axis.
+
+  ``eval_kwargs``: traced env factors of the test env for every condition (e.g. survival_bonus
+  0). Each condition dict may set traced env factors (train and test), ``eval_<factor>`` (test
+  only) and the agent's traced fields (e.g. infinite_bootstrap, expl_noise).
+  """
+  base = env.default_params
+  fields = _param_fields(base)
+  eval_kwargs = dict(eval_kwargs or {})
+  bad = set(eval_kwargs) - set(fields)
+  if bad:
+    raise ValueError(f"unknown eval env factor(s) {sorted(bad)}; traced env factors: {fields}")
+  conditions = list(conditions) if conditions else [{}]
+  allowed = set(fields) | {"eval_" + f for f in fields} | set(TRACED_FIELDS)
+  tps, eps, aps = [], [], []
+  for c in conditions:
+    bad = set(c) - allowed
+    if bad:
+      raise ValueError(f"unknown condition key(s) {sorted(bad)}; allowed: env factors "
+                       f"{fields}, eval_<factor>, agent fields {list(TRACED_FIELDS)}")
+    tp = _with(base, {k: v for k, v in c.items() if k in fields})
+    ev = {**{k: v for k, v in c.items() if k in fields}, **eval_kwargs,
+          **{k[5:]: v for k, v in c.items() if k.startswith("eval_")}}
+    tps.append(tp)
+    eps.append(_with(base, ev))
+    aps.append(agent_params(config, **{k: v for k, v in c.items() if k in TRACED_FIELDS}))
+  return _stack(tps), _stack(eps), _stack(aps)
+
+
+def condition_label(c: dict) -> str:
+  return ",".join(f"{k}={v}" for k, v in c.items()) or "default"
+
+
+# ----------------------------------------------------------------------------------------------
+# The batched program: [condition, seed] leading axes
+# ----------------------------------------------------------------------------------------------
+
+
+class BatchedProgram:
+  """Jitted, vmapped (conditions outer, seeds inner) ``init`` and ``chunk`` of one TD3.
+
+  init(keys [S], tp [C]) -> state [C, S]; chunk(state, period, tp, ep, ap) -> (state, metrics
+  [C, S]) runs evaluation period ``period`` (-1: only the step-0 evaluation); the state is
+  donated. ``compile(state, tp, ep, ap)`` compiles ahead (once per shape) and returns seconds.
+  """
+
+  def __init__(self, td3: TD3):
+    self.td3 = td3
+    self.init = jax.jit(jax.vmap(jax.vmap(td3.init, in_axes=(0, None)), in_axes=(None, 0)))
+    f = jax.vmap(jax.vmap(td3.run_chunk, in_axes=(0, None, None, None, None)),
+                 in_axes=(0, None, 0, 0, 0))
+    self._chunk = jax.jit(f, donate_argnums=0)
+    self._compiled: dict = {}
+
+  @staticmethod
+  def _signature(args):
+    leaves, treedef = jax.tree.flatten(args)
+    return treedef, tuple((tuple(x.shape), str(x.dtype)) for x in leaves)
+
+  def compile(self, state, tp, ep, ap) -> float:
+    sig = self._signature((state, tp, ep, ap))
+    if sig in self._compiled:
+      return 0.0
+    t = time.time()
+    self._compiled[sig] = self._chunk.lower(state, jnp.int32(0), tp, ep, ap).compile()
+    return time.time() - t
+
+  def chunk(self, state, period: int, tp, ep, ap):
+    f = self._compiled.get(self._signature((state, tp, ep, ap)), self._chunk)
+    return f(state, jnp.int32(period), tp, ep, ap)
+
+
+_PROGRAMS: dict = {}
+
+
+def get_program(robot: str, env_kwargs: dict | None, config: TD3Config):
+  """(env, BatchedProgram) for a run, shared within the process so that repeated runs of the
+  same robot, env options and config (resumes, tests, notebooks) compile once."""
+  key = (robot, json.dumps(env_kwargs or {}, sort_keys=True), config)
+  if key not in _PROGRAMS:
+    env = make_env(robot, env_kwargs)
+    _PROGRAMS[key] = (env, BatchedProgram(TD3(config, env)))
+  return _PROGRAMS[key]
+
+
+# ----------------------------------------------------------------------------------------------
+# Checkpoints
+# ----------------------------------------------------------------------------------------------
+
+
+def _is_key(x) -> bool:
+  return hasattr(x, "dtype") and jax.dtypes.issubdtype(x.dtype, jax.dtypes.prng_key)
+
+
+def _to_saveable(tree) -> dict:
+  leaves = jax.tree.leaves(tree)
+  return {f"{i:05d}": (jax.random.key_data(x) if _is_key(x) else x) for i, x in enumerate(leaves)}
+
+
+def _abstract(tree) -> dict:
+  sh = jax.sharding.SingleDeviceSharding(jax.devices()[0])
+  out = {}
+  for i, x in enumerate(jax.tree.leaves(tree)):
+    if _is_key(x):
+      x = jax.eval_shape(jax.random.key_data, x)
+    out[f"{i:05d}"] = jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=sh)
+  return out
+
+
+def _from_saved(template, saved: dict):
+  leaves, treedef = jax.tree.flatten(template)
+  new = []
+  for i, x in enumerate(leaves):
+    v = saved[f"{i:05d}"]
+    new.append(jax.random.wrap_key_data(v, impl=jax.random.key_impl(x)) if _is_key(x) else v)
+  return jax.tree.unflatten(treedef, new)
+
+
+def _manager(run_dir: str, max_to_keep: int = 2):
+  import orbax.checkpoint as ocp
+  return ocp.CheckpointManager(os.path.abspath(os.path.join(run_dir, "checkpoints")),
+                               item_names=("agent", "rest", "meta"),
+                               options=ocp.CheckpointManagerOptions(max_to_keep=max_to_keep))
+
+
+def save_checkpoint(mngr, step: int, state, meta: dict, with_rest: bool = True):
+  """Saves the agent (and, with ``with_rest``, the rest of the runner state) at ``step``."""
+  import orbax.checkpoint as ocp
+  items = {"agent": ocp.args.StandardSave(_to_saveable(state.agent)),
+           "meta": ocp.args.JsonSave(meta)}
+  if with_rest:
+    items["rest"] = ocp.args.StandardSave(_to_saveable(state.replace(agent=None)))
+  mngr.save(step, args=ocp.args.Composite(**items))
+  mngr.wait_until_finished()
+
+
+def restore_checkpoint(mngr, step: int, template, agent_only: bool = False):
+  """(state or agent, meta) at ``step``; ``template`` gives the structure (arrays or shapes)."""
+  import orbax.checkpoint as ocp
+  items = {"agent": ocp.args.StandardRestore(_abstract(template.agent)),
+           "meta": ocp.args.JsonRestore()}
+  if not agent_only:
+    items["rest"] = ocp.args.StandardRestore(_abstract(template.replace(agent=None)))
+  r = mngr.restore(step, args=ocp.args.Composite(**items))
+  agent = _from_saved(template.agent, r["agent"])
+  if agent_only:
+    return agent, r["meta"]
+  rest = _from_saved(template.replace(agent=None), r["rest"])
+  return rest.replace(agent=agent), r["meta"]
+
+
+# ----------------------------------------------------------------------------------------------
+# Curves and the plot
+# ----------------------------------------------------------------------------------------------
+
+
+def metrics_to_rows(metrics: dict, seeds, conditions, extra: dict) -> list[dict]:
+  """metrics: name -> [n_evals, n_cond, n_seeds] numpy; returns tidy rows."""
+  rows = []
+  n_evals = np.asarray(metrics["env_steps"]).shape[0]
+  for e in range(n_evals):
+    for i, c in enumerate(conditions):
+      for j, s in enumerate(seeds):
+        row = {**extra, "condition": condition_label(c), **c, "seed": int(s)}
+        for k in METRIC_COLUMNS:
+          v = np.asarray(metrics[k])[e, i, j]
+          row[k] = int(v) if k == "env_steps" else float(v)
+        rows.append(row)
+  return rows
+
+
+def write_curves(run_dir: str, rows: list[dict], title: str = ""):
+  """Writes curves.csv and curves.png (mean +- std over seeds per condition)."""
+  import pandas as pd
+  df = pd.DataFrame(rows)
+  df.to_csv(os.path.join(run_dir, "curves.csv"), index=False)
+  plot_curves(df, os.path.join(run_dir, "curves.png"), title)
+  return df
+
+
+def plot_curves(df, path: str, title: str = ""):
+  import matplotlib
+  matplotlib.use("Agg")
+  import matplotlib.pyplot as plt
+  fig, ax = plt.subplots(figsize=(6.4, 4.2))
+  for cond, g in df.groupby("condition", sort=False):
+    s = g.groupby("env_steps")["test_return"].agg(["mean", "std", "count"]).reset_index()
+    sd = s["std"].fillna(0.0)
+    ax.plot(s["env_steps"], s["mean"], label=f"{cond} ({int(s['count'].max())} seeds)")
+    ax.fill_between(s["env_steps"], s["mean"] - sd, s["mean"] + sd, alpha=0.25)
+  ax.set_xlabel("env steps")
+  ax.set_ylabel("test return (mean of episodes)")
+  ax.set_title(title or "TD3 test return, mean \u00b1 std over seeds")
+  ax.grid(alpha=0.3)
+  ax.legend(fontsize=8)
+  fig.tight_layout()
+  fig.savefig(path, dpi=120)
+  plt.close(fig)
+
+
+# ----------------------------------------------------------------------------------------------
+# The run
+# ----------------------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass
+class RunResult:
+  curves: Any            # pandas DataFrame (the curves.csv rows)
+  state: Any             # the final RunnerState, leading axes [condition, seed]
+  periods_done: int      # evaluation periods done (of td3.n_chunks)
+  finished: bool
+  run_dir: str
+
+
+def _config_record(robot, config, seeds, env_kwargs, eval_kwargs, conditions, extra):
+  return {"robot": robot, "td3": config.to_dict(), "seeds": [int(s) for s in seeds],
+          "env_kwargs": dict(env_kwargs or {}), "eval_kwargs": dict(eval_kwargs or {}),
+          "conditions": [dict(c) for c in (conditions or [{}])], **(extra or {})}
+
+
+_RECORD_KEYS = ("robot", "td3", "seeds", "env_kwargs", "eval_kwargs", "conditions")
+
+
+def train_run(robot: str, config: TD3Config, seeds: Sequence[int] = (0,),
+              run_dir: str | None = None, *, env_kwargs: dict | None = None,
+              eval_kwargs: dict | None = None, conditions: Sequence[dict] | None = None,
+              segment_evals: int = 10, resume: bool = True, max_periods: int | None = None,
+              checkpoint: bool = True, checkpoint_buffer: bool = True,
+              log: Callable[[str], Any] | None = print, record_extra: dict | None = None,
+              ) -> RunResult:
+  """Trains ``robot`` (an envdesign_jax robot, or ``probe:<name>``) for every seed and condition.
+
+  seeds: the run keys are ``jax.random.PRNGKey(seed)`` (the same seeds in every condition).
+  env_kwargs go to ``envdesign_jax.make``; eval_kwargs and conditions: see condition_params.
+  segment_evals: evaluation periods between checkpoints / CSV / plot / progress lines.
+  max_periods: stop after this many periods in this call (the run resumes later from its
+  checkpoint); None runs to the end. Returns a RunResult.
+  """
+  if segment_evals < 1:
+    raise ValueError(f"segment_evals must be >= 1, got {segment_evals}")
+  seeds = [int(s) for s in seeds]
+  if not seeds or len(set(seeds)) != len(seeds):
+    raise ValueError(f"seeds must be distinct and at least one, got {seeds}")
+  log = log or (lambda *_: None)
+  env, prog = get_program(robot, env_kwargs, config)
+  td3 = prog.td3
+  conditions = [dict(c) for c in (conditions or [{}])]
+  tp, ep, ap = condition_params(env, config, eval_kwargs, conditions)
+  keys = jnp.stack([jax.random.PRNGKey(s) for s in seeds])
+  n_cond, n_seed = len(conditions), len(seeds)
+  extra_cols = {"robot": robot}
+
+  run_dir = run_dir or os.path.join("runs", robot.replace(":", "_"))
+  os.makedirs(run_dir, exist_ok=True)
+  record = _config_record(robot, config, seeds, env_kwargs, eval_kwargs, conditions,
+                          record_extra)
+  record.update(action_repeat=td3.action_repeat, agent_steps=td3.agent_steps,
+                buffer_capacity=td3.capacity, eval_max_steps=td3.eval_max_steps,
+                checkpoint_buffer=checkpoint_buffer, jax_version=jax.__version__,
+                device=str(jax.devices()[0].device_kind))
+  cfg_path = os.path.join(run_dir, "config.json")
+  mngr = _manager(run_dir) if checkpoint else None
+  latest = mngr.latest_step() if mngr is not None else None
+
+  if latest is not None and not resume:
+    mngr.close()
+    shutil.rmtree(os.path.join(run_dir, "checkpoints"))
+    mngr, latest = _manager(run_dir), None
+  if latest is not None:
+    with open(cfg_path) as f:
+      old = json.load(f)
+    diff = [k for k in _RECORD_KEYS if json.loads(json.dumps(record[k])) != old.get(k)]
+    if diff:
+      raise ValueError(f"{run_dir} holds a checkpoint of a different run (differs in {diff}); "
+                       "choose another run folder or pass resume=False (--no-resume)")
+  with open(cfg_path, "w") as f:
+    json.dump(record, f, indent=2)
+
+  t0 = time.time()
+  template = jax.eval_shape(prog.init, keys, tp)
+  compile_s = prog.compile(template, tp, ep, ap)
+  log(f"[{robot}] training program compiled in {compile_s:.1f} s "
+      f"({n_cond} condition(s) x {n_seed} seed(s), {td3.n_chunks} evaluation periods of "
+      f"{td3.chunk_steps} agent steps)")
+  if latest is not None:
+    if not os.path.isdir(os.path.join(mngr.directory, str(latest), "rest")):
+      raise ValueError(f"the checkpoint in {run_dir} has no buffer/env state (saved with "
+                       "checkpoint_buffer=False), so the run cannot resume exactly; "
+                       "pass resume=False (--no-resume) to start over")
+    state, meta = restore_checkpoint(mngr, latest, template)
+    done, rows = int(meta["periods_done"]), list(meta["rows"])
+    log(f"[{robot}] resumed from {run_dir} at period {done}/{td3.n_chunks} "
+        f"({done * config.eval_every} env steps)")
+  else:
+    state = prog.init(keys, tp)
+    state, m0 = prog.chunk(state, -1, tp, ep, ap)
+    m0 = jax.tree.map(lambda x: np.asarray(x)[None], jax.device_get(m0))
+    done, rows = 0, metrics_to_rows(m0, seeds, conditions, extra_cols)
+
+  def finish_segment(pending, seg_t0, seg_periods):
+    nonlocal rows
+    ms = jax.device_get(pending)
+    stacked = {k: np.stack([m[k] for m in ms]) for k in ms[0]}
+    rows = rows + metrics_to_rows(stacked, seeds, conditions, extra_cols)
+    dt = time.time() - seg_t0
+    steps = seg_periods * td3.chunk_steps
+    last = stacked["test_return"][-1]
+    log(f"[{robot}] env steps {done * config.eval_every:>9d}/{config.total_steps} | "
+        f"{steps * n_seed * n_cond / dt:9.0f} agent steps/s over {n_cond}x{n_seed} runs "
+        f"({1e6 * dt / steps:7.0f} us per training step) | test return "
+        f"{np.mean(last):9.1f} +- {np.std(last):7.1f} | {dt:6.1f} s")
+
+  run_t0 = time.time()
+  seg_t0, pending, seg_periods, ran = time.time(), [], 0, 0
+  while done < td3.n_chunks and (max_periods is None or ran < max_periods):
+    state, m = prog.chunk(state, done, tp, ep, ap)
+    pending.append(m)
+    done, seg_periods, ran = done + 1, seg_periods + 1, ran + 1
+    if done % segment_evals == 0 or done == td3.n_chunks or ran == max_periods:
+      finish_segment(pending, seg_t0, seg_periods)
+      write_curves(run_dir, rows, f"{robot}: TD3 test return, mean \u00b1 std over seeds")
+      if mngr is not None:
+        save_checkpoint(mngr, done, state, {"periods_done": done, "rows": rows},
+                        with_rest=checkpoint_buffer)
+      seg_t0, pending, seg_periods = time.time(), [], 0
+  import pandas as pd
+  df = write_curves(run_dir, rows, f"{robot}: TD3 test return, mean \u00b1 std over seeds")
+  total = time.time() - t0
+  with open(os.path.join(run_dir, "timing.json"), "w") as f:
+    json.dump({"wall_s_this_call": total, "compile_s": compile_s, "periods_this_call": ran,
+               "agent_steps_per_s_all_runs": ran * td3.chunk_steps * n_seed * n_cond /
+               max(time.time() - run_t0, 1e-9), "device": record["device"]}, f, indent=2)
+  if mngr is not None:
+    mngr.close()
+  return RunResult(curves=df, state=state, periods_done=done, finished=done == td3.n_chunks,
+                   run_dir=run_dir)
+
+
+def load_policies(run_dir: str, step: int | None = None):
+  """(td3, agent [cond, seed, ...], record) from a run folder's checkpoint (latest by default)."""
+  with open(os.path.join(run_dir, "config.json")) as f:
+    record = json.load(f)
+  config = TD3Config.from_dict(record["td3"])
+  env, prog = get_program(record["robot"], record["env_kwargs"], config)
+  td3 = prog.td3
+  tp, _, _ = condition_params(env, config, record["eval_kwargs"], record["conditions"])
+  keys = jnp.stack([jax.random.PRNGKey(s) for s in record["seeds"]])
+  template = jax.eval_shape(prog.init, keys, tp)
+  mngr = _manager(run_dir)
+  step = mngr.latest_step() if step is None else step
+  if step is None:
+    raise ValueError(f"{run_dir} has no checkpoint")
+  agent, meta = restore_checkpoint(mngr, step, template, agent_only=True)
+  mngr.close()
+  return td3, agent, record
+
+
+def evaluate_run(run_dir: str, n_episodes: int = 10, seed: int = 12345, step: int | None = None,
+                 **factors):
+  """Tests a run's checkpointed policies on its eval condition with ``factors`` overridden
+  (traced env factors). Returns a DataFrame: condition, seed, test_return, test_length."""
+  import pandas as pd
+  from envdesign_jax import evaluate as evaluate_lib
+  td3, agent, record = load_policies(run_dir, step)
+  conditions = record["conditions"]
+  _, ep, _ = condition_params(td3.env, td3.config, {**record["eval_kwargs"], **factors},
+                              conditions)
+
+  def one(actor, params, key):
+    return evaluate_lib.run_episodes(td3.env, params, functools.partial(td3.nets.actor, actor),
+                                     key, n_episodes, td3.eval_max_steps)
+
+  key = jax.random.PRNGKey(seed)
+  f = jax.jit(jax.vmap(jax.vmap(one, in_axes=(0, None, None)), in_axes=(0, 0, None)))
+  ret, length = jax.device_get(f(agent.actor, ep, key))
+  rows = []
+  for i, c in enumerate(conditions):
+    for j, s in enumerate(record["seeds"]):
+      rows.append({"condition": condition_label(c), **c, **factors, "seed": s,
+                   "test_return": float(np.mean(ret[i, j])),
+                   "test_return_std": float(np.std(ret[i, j])),
+                   "test_length": float(np.mean(length[i, j]))})
+  return pd.DataFrame(rows)
