@@ -32,8 +32,8 @@ def progress(xy_old, xy_new, dt):
   t = jnp.asarray(WALK_TARGET)
   d_old = jnp.linalg.norm(t - xy_old)
   d_new = jnp.linalg.norm(t - xy_new)
-  diff_sq = jnp.dot(xy_old - xy_new, 2.0 * t - xy_old - xy_new)  # d_new^2 - d_old^2, negated
-  return diff_sq / (d_old + d_new) / dt
+  diff_sq = jnp.dot(xy_old - xy_new, 2.0 * t - xy_old - xy_new)  # d_new^2 - d_old^2
+  return -diff_sq / (d_old + d_new) / dt
 
 
 def electricity(action, joint_speed, cost_scale):
