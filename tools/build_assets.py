@@ -480,7 +480,8 @@ def write_xml(key, pb, src, src_name, bodies, world_sites, excludes, pair_info):
     Bullet requires both (group & mask) tests; MuJoCo filters only (weld-)parent/child pairs, so
     <contact><exclude> lists every ancestor/descendant pair MuJoCo would otherwise let collide.
     Colliding geom pairs: {pair_info['self']} robot-robot, {pair_info['floor']} robot-floor.
-  - Not reproduced: btMultiBody's default link damping (0.04, a drag on every link's velocity).
+  - btMultiBody's default link damping (0.04, a drag on every link's velocity) has no MJCF form:
+    the env applies it as xfrc_applied each substep (envdesign_jax/control.py).
 
   Actuators: one motor per PyBullet ordered joint (robot.ordered_joints order), gear = power x
   power_coef (the max torque); ctrl is not limited here (the env clips to [-1, 1]).
