@@ -85,7 +85,7 @@ def main():
   ap.add_argument("--repeats", type=int, default=3)
   ap.add_argument("--bullet-steps", type=int, default=2000,
                   help="PyBullet original steps to time (CPU only; 0 to skip)")
-  ap.add_argument("--out", default=None, help="append the markdown table to this file")
+  ap.add_argument("--out", default=None, help="write the markdown table to this file (rewritten after each robot)")
   args = ap.parse_args()
   robots = args.robots.split(",")
   batches = [int(b) for b in args.batches.split(",")]
@@ -109,11 +109,11 @@ def main():
       print(f"{robot} PyBullet: {bsps:,.0f} steps/s", flush=True)
       cells.append(f"{bsps:,.0f}")
     lines.append(f"| {robot} | " + " | ".join(cells) + " |")
+    if args.out:   # written row by row, so a run cut short still leaves what it measured
+      with open(args.out, "w") as f:
+        f.write("\n".join(lines) + "\n")
   table = "\n".join(lines) + "\n"
   print(table)
-  if args.out:
-    with open(args.out, "a") as f:
-      f.write(table + "\n")
 
 
 if __name__ == "__main__":

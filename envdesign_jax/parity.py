@@ -230,8 +230,6 @@ def check_transitions(robot, n=200, seed=1, env=None, transitions=None):
                      np.abs(as_is[k] - rew_b[:, i]).max(), OBS_TOL))
     rows.append(_row("3 reward", f"{k}: port + Bullet link lag", "", "",
                      np.abs(lagd[k] - rew_b[:, i]).max(), OBS_TOL, assert_=False))
-  rows.append(_row("3 reward", "progress: port + Bullet link lag, sign flipped (note B)", "", "",
-                   np.abs(-lagd["progress"] - rew_b[:, 1]).max(), OBS_TOL, assert_=False))
   rows.append(_row("3 reward", "done: port as is", f"{int(done_b.sum())} dones", "",
                    int(np.sum(as_is["terminated"] != done_b)), 0))
   rows.append(_row("3 reward", "done: port + Bullet link lag", "",

@@ -79,11 +79,9 @@ def test_reward_and_termination(robot):
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_bullet_link_lag_model(robot):
   """The bridge's own claim: the originals read link poses one substep late. Fed that way, the
-  port's observation and reward functions match every term (1e-4), progress once its sign is
-  flipped (PARITY.md notes A and B)."""
+  port's observation and reward functions match every term and done (1e-4; PARITY.md note A)."""
   rows = _setup(robot)[2]
-  lag = [r for r in rows if "Bullet link lag" in r.quantity
-         and ("progress" not in r.quantity or "sign flipped" in r.quantity)]
+  lag = [r for r in rows if "Bullet link lag" in r.quantity]
   bad = [r for r in lag if r.error is None or r.error > 1e-4]
   assert not bad, P.table(bad)
 

@@ -316,3 +316,19 @@ def test_hopper_learns():
   out = jax.jit(jax.vmap(train))(jax.random.split(jax.random.PRNGKey(0), 2))
   ret = np.asarray(out.metrics["test_return"])
   assert ret[:, -3:].mean() > ret[:, :2].mean() + 50.0, ret
+
+
+def test_cli_and_cross_evaluation(tmp_path, capsys):
+  """The command line trains the same program (shared compile) and evaluate_run tests the
+  checkpointed policies on another factor value."""
+  from envdesign_jax import train as cli
+  run_dir = str(tmp_path / "cli")
+  argv = ["--robot", "probe:point_mass", "--steps", "800", "--start-steps", "200",
+          "--eval-every", "200", "--eval-episodes", "2", "--hidden", "16,16", "--seeds", "2",
+          "--condition", "action_scale=1.0", "--condition", "action_scale=0.5",
+          "--segment-evals", "1", "--run-dir", run_dir, "--jax-cache", ""]
+  assert cli.main(argv) == 0
+  assert "final test return" in capsys.readouterr().out
+  df = runner.evaluate_run(run_dir, n_episodes=3, action_scale=0.25)
+  assert len(df) == 4 and set(df.seed) == {0, 1}
+  assert np.all(np.isfinite(df.test_return)) and np.all(df.test_length == 50)

@@ -160,8 +160,15 @@ def _is_key(x) -> bool:
 
 
 def _to_saveable(tree) -> dict:
-  leaves = jax.tree.leaves(tree)
-  return {f"{i:05d}": (jax.random.key_data(x) if _is_key(x) else x) for i, x in enumerate(leaves)}
+  """Leaves by position ("00000", ...), keys as raw data; empty arrays (orbax refuses them,
+  MJX data has some) are left out and rebuilt from the template on restore."""
+  out = {}
+  for i, x in enumerate(jax.tree.leaves(tree)):
+    if _is_key(x):
+      x = jax.random.key_data(x)
+    if x.size:
+      out[f"{i:05d}"] = x
+  return out
 
 
 def _abstract(tree) -> dict:
@@ -170,7 +177,8 @@ def _abstract(tree) -> dict:
   for i, x in enumerate(jax.tree.leaves(tree)):
     if _is_key(x):
       x = jax.eval_shape(jax.random.key_data, x)
-    out[f"{i:05d}"] = jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=sh)
+    if math.prod(x.shape):
+      out[f"{i:05d}"] = jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=sh)
   return out
 
 
@@ -178,8 +186,13 @@ def _from_saved(template, saved: dict):
   leaves, treedef = jax.tree.flatten(template)
   new = []
   for i, x in enumerate(leaves):
-    v = saved[f"{i:05d}"]
-    new.append(jax.random.wrap_key_data(v, impl=jax.random.key_impl(x)) if _is_key(x) else v)
+    name = f"{i:05d}"
+    if _is_key(x):
+      new.append(jax.random.wrap_key_data(saved[name], impl=jax.random.key_impl(x)))
+    elif name in saved:
+      new.append(saved[name])
+    else:
+      new.append(jnp.zeros(x.shape, x.dtype))
   return jax.tree.unflatten(treedef, new)
 
 
@@ -316,6 +329,7 @@ def train_run(robot: str, config: TD3Config, seeds: Sequence[int] = (0,),
   keys = jnp.stack([jax.random.PRNGKey(s) for s in seeds])
   n_cond, n_seed = len(conditions), len(seeds)
   extra_cols = {"robot": robot}
+  title = f"{robot}: TD3 test return, mean \u00b1 std over seeds"
 
   run_dir = run_dir or os.path.join("runs", robot.replace(":", "_"))
   os.makedirs(run_dir, exist_ok=True)
@@ -326,79 +340,80 @@ def train_run(robot: str, config: TD3Config, seeds: Sequence[int] = (0,),
                 checkpoint_buffer=checkpoint_buffer, jax_version=jax.__version__,
                 device=str(jax.devices()[0].device_kind))
   cfg_path = os.path.join(run_dir, "config.json")
+  ckpt_dir = os.path.join(run_dir, "checkpoints")
+  if not resume and os.path.isdir(ckpt_dir):
+    shutil.rmtree(ckpt_dir)
   mngr = _manager(run_dir) if checkpoint else None
-  latest = mngr.latest_step() if mngr is not None else None
+  try:
+    latest = mngr.latest_step() if mngr is not None else None
+    if latest is not None:
+      with open(cfg_path) as f:
+        old = json.load(f)
+      diff = [k for k in _RECORD_KEYS if json.loads(json.dumps(record[k])) != old.get(k)]
+      if diff:
+        raise ValueError(f"{run_dir} holds a checkpoint of a different run (differs in "
+                         f"{diff}); choose another run folder or pass resume=False "
+                         "(--no-resume)")
+      if not os.path.isdir(os.path.join(ckpt_dir, str(latest), "rest")):
+        raise ValueError(f"the checkpoint in {run_dir} has no buffer/env state (saved with "
+                         "checkpoint_buffer=False), so the run cannot resume exactly; "
+                         "pass resume=False (--no-resume) to start over")
+    with open(cfg_path, "w") as f:
+      json.dump(record, f, indent=2)
 
-  if latest is not None and not resume:
-    mngr.close()
-    shutil.rmtree(os.path.join(run_dir, "checkpoints"))
-    mngr, latest = _manager(run_dir), None
-  if latest is not None:
-    with open(cfg_path) as f:
-      old = json.load(f)
-    diff = [k for k in _RECORD_KEYS if json.loads(json.dumps(record[k])) != old.get(k)]
-    if diff:
-      raise ValueError(f"{run_dir} holds a checkpoint of a different run (differs in {diff}); "
-                       "choose another run folder or pass resume=False (--no-resume)")
-  with open(cfg_path, "w") as f:
-    json.dump(record, f, indent=2)
+    t0 = time.time()
+    template = jax.eval_shape(prog.init, keys, tp)
+    if latest is not None:
+      state, meta = restore_checkpoint(mngr, latest, template)
+      done, rows = int(meta["periods_done"]), list(meta["rows"])
+      log(f"[{robot}] resumed from {run_dir} at period {done}/{td3.n_chunks} "
+          f"({done * config.eval_every} env steps)")
+    compile_s = 0.0
+    if latest is None or done < td3.n_chunks:
+      compile_s = prog.compile(template, tp, ep, ap)
+      log(f"[{robot}] training program compiled in {compile_s:.1f} s ({n_cond} condition(s) "
+          f"x {n_seed} seed(s), {td3.n_chunks} evaluation periods of {td3.chunk_steps} agent "
+          "steps)")
+    if latest is None:
+      state = prog.init(keys, tp)
+      state, m0 = prog.chunk(state, -1, tp, ep, ap)
+      m0 = jax.tree.map(lambda x: np.asarray(x)[None], jax.device_get(m0))
+      done, rows = 0, metrics_to_rows(m0, seeds, conditions, extra_cols)
 
-  t0 = time.time()
-  template = jax.eval_shape(prog.init, keys, tp)
-  compile_s = prog.compile(template, tp, ep, ap)
-  log(f"[{robot}] training program compiled in {compile_s:.1f} s "
-      f"({n_cond} condition(s) x {n_seed} seed(s), {td3.n_chunks} evaluation periods of "
-      f"{td3.chunk_steps} agent steps)")
-  if latest is not None:
-    if not os.path.isdir(os.path.join(mngr.directory, str(latest), "rest")):
-      raise ValueError(f"the checkpoint in {run_dir} has no buffer/env state (saved with "
-                       "checkpoint_buffer=False), so the run cannot resume exactly; "
-                       "pass resume=False (--no-resume) to start over")
-    state, meta = restore_checkpoint(mngr, latest, template)
-    done, rows = int(meta["periods_done"]), list(meta["rows"])
-    log(f"[{robot}] resumed from {run_dir} at period {done}/{td3.n_chunks} "
-        f"({done * config.eval_every} env steps)")
-  else:
-    state = prog.init(keys, tp)
-    state, m0 = prog.chunk(state, -1, tp, ep, ap)
-    m0 = jax.tree.map(lambda x: np.asarray(x)[None], jax.device_get(m0))
-    done, rows = 0, metrics_to_rows(m0, seeds, conditions, extra_cols)
-
-  def finish_segment(pending, seg_t0, seg_periods):
-    nonlocal rows
-    ms = jax.device_get(pending)
-    stacked = {k: np.stack([m[k] for m in ms]) for k in ms[0]}
-    rows = rows + metrics_to_rows(stacked, seeds, conditions, extra_cols)
-    dt = time.time() - seg_t0
-    steps = seg_periods * td3.chunk_steps
-    last = stacked["test_return"][-1]
-    log(f"[{robot}] env steps {done * config.eval_every:>9d}/{config.total_steps} | "
-        f"{steps * n_seed * n_cond / dt:9.0f} agent steps/s over {n_cond}x{n_seed} runs "
-        f"({1e6 * dt / steps:7.0f} us per training step) | test return "
-        f"{np.mean(last):9.1f} +- {np.std(last):7.1f} | {dt:6.1f} s")
-
-  run_t0 = time.time()
-  seg_t0, pending, seg_periods, ran = time.time(), [], 0, 0
-  while done < td3.n_chunks and (max_periods is None or ran < max_periods):
-    state, m = prog.chunk(state, done, tp, ep, ap)
-    pending.append(m)
-    done, seg_periods, ran = done + 1, seg_periods + 1, ran + 1
-    if done % segment_evals == 0 or done == td3.n_chunks or ran == max_periods:
-      finish_segment(pending, seg_t0, seg_periods)
-      write_curves(run_dir, rows, f"{robot}: TD3 test return, mean \u00b1 std over seeds")
+    run_t0 = seg_t0 = time.time()
+    pending, seg_periods, ran = [], 0, 0
+    while done < td3.n_chunks and (max_periods is None or ran < max_periods):
+      state, m = prog.chunk(state, done, tp, ep, ap)
+      pending.append(m)
+      done, seg_periods, ran = done + 1, seg_periods + 1, ran + 1
+      if not (done % segment_evals == 0 or done == td3.n_chunks or ran == max_periods):
+        continue
+      ms = jax.device_get(pending)                    # waits for the segment to finish
+      dt = time.time() - seg_t0
+      stacked = {k: np.stack([m[k] for m in ms]) for k in ms[0]}
+      rows = rows + metrics_to_rows(stacked, seeds, conditions, extra_cols)
+      steps = seg_periods * td3.chunk_steps
+      last = stacked["test_return"][-1]
+      log(f"[{robot}] env steps {done * config.eval_every:>9d}/{config.total_steps} | "
+          f"{steps * n_seed * n_cond / dt:9.0f} agent steps/s over {n_cond}x{n_seed} runs "
+          f"({1e6 * dt / steps:7.0f} us per training step) | test return "
+          f"{np.mean(last):9.1f} +- {np.std(last):7.1f} | {dt:6.1f} s")
+      write_curves(run_dir, rows, title)
       if mngr is not None:
         save_checkpoint(mngr, done, state, {"periods_done": done, "rows": rows},
                         with_rest=checkpoint_buffer)
       seg_t0, pending, seg_periods = time.time(), [], 0
-  import pandas as pd
-  df = write_curves(run_dir, rows, f"{robot}: TD3 test return, mean \u00b1 std over seeds")
-  total = time.time() - t0
-  with open(os.path.join(run_dir, "timing.json"), "w") as f:
-    json.dump({"wall_s_this_call": total, "compile_s": compile_s, "periods_this_call": ran,
-               "agent_steps_per_s_all_runs": ran * td3.chunk_steps * n_seed * n_cond /
-               max(time.time() - run_t0, 1e-9), "device": record["device"]}, f, indent=2)
-  if mngr is not None:
-    mngr.close()
+    run_s = time.time() - run_t0
+    df = write_curves(run_dir, rows, title)
+    with open(os.path.join(run_dir, "timing.json"), "w") as f:
+      json.dump({"wall_s_this_call": time.time() - t0, "compile_s": compile_s,
+                 "periods_this_call": ran, "train_s_this_call": run_s,
+                 "agent_steps_per_s_all_runs": ran * td3.chunk_steps * n_seed * n_cond /
+                 max(run_s, 1e-9), "us_per_training_step": 1e6 * run_s /
+                 max(ran * td3.chunk_steps, 1), "device": record["device"]}, f, indent=2)
+  finally:
+    if mngr is not None:
+      mngr.close()
   return RunResult(curves=df, state=state, periods_done=done, finished=done == td3.n_chunks,
                    run_dir=run_dir)
 

@@ -12,7 +12,15 @@ with auto-reset, replay insertion, gradient updates and periodic deterministic e
 
 Conditions: ``train(key, train_params, eval_params, agent_params)`` takes the env's traced
 ``EnvParams`` (and the agent's traced ``AgentParams``) as arguments, so an outer vmap over them
-trains several conditions in one program (``vmap(vmap(train, (0, None, None)), (None, 0, 0))``).
+trains several conditions in one program::
+
+    seeds = jax.vmap(train, in_axes=(0, None, None, None))
+    out = jax.jit(jax.vmap(seeds, in_axes=(None, 0, 0, 0)))(keys, train_ps, eval_ps, agent_ps)
+    out.metrics["test_return"]          # [conditions, seeds, n_evals]
+
+Static vs traced: ``TD3Config`` fields listed in STATIC_FIELDS shape the program (one value per
+compiled program); those in TRACED_FIELDS become ``AgentParams`` leaves and, like every
+``EnvParams`` leaf, may differ across a vmapped batch. See TD3Config's docstring.
 
 Hooks for later factors (not used yet): ``TD3Config.extra_dims`` routes the last ``extra_dims``
 observation entries (e.g. sin/cos of a gait phase appended by the env) into EVERY layer of actor
@@ -413,9 +421,9 @@ def env_time_limit(env) -> int:
 class TD3:
   """The pieces of the training program for one (config, env): init, chunk, evaluate, train.
 
-  All methods are pure and jittable; the host runner (agents/runner.py) jits ``init``,
-  ``evaluate`` and ``run_chunk`` separately to checkpoint between evaluation periods, and
-  ``train`` composes the same pieces into one function.
+  All methods are pure and jittable; the host runner (agents/runner.py) jits ``init`` and
+  ``run_chunk`` (one evaluation period) to checkpoint between periods, and ``train`` scans the
+  same ``run_chunk`` over every period in one function.
   """
 
   def __init__(self, config: TD3Config, env, train_params=None, eval_params=None,

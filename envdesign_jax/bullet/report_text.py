@@ -74,11 +74,10 @@ part site, which are current; take the torso velocity from the refreshed data an
 ximat_lag @ ximat_cur.T (planar robots only). Contacts (`_feet_contact`) already come from the last
 substep's collision, as in Bullet.
 
-**B. Progress has the wrong sign (port's fault).** `reward.progress` returns
-(d_new - d_old)/dt; the originals' progress is potential_new - potential_old = (d_old - d_new)/dt.
-`diff_sq = (xy_old - xy_new)·(2T - xy_old - xy_new)` equals d_new² - d_old²; it must be negated
-(use `xy_new - xy_old`). Seen on every robot as |progress error| = 2 |progress| (up to 14.7 on
-Hopper), and in the random-policy returns.
+**B. Progress sign (port's fault, fixed).** `reward.progress` returned (d_new - d_old)/dt, the
+negative of the originals' potential difference (error 2 |progress|, up to 14.7 on Hopper). It is
+fixed in the current `reward.py`; the "port + Bullet link lag" progress rows (<= 6e-6) are with the
+fix, and the remaining "port as is" progress error is note A alone.
 
 **C. Foot contact flags near the floor (engine difference).** Bullet's flag is "a contact manifold
 point with the floor exists", and manifold points persist until the separation exceeds the
@@ -94,7 +93,24 @@ friction as the product 0.8 x geom friction, 1 mm margin; the port: MuJoCo soft 
 (solref 0.01 1, Newton 1 iteration, pyramidal cone). One synced step diverges by the "1-step"
 rows, ten steps by the "10-step" rows; resting heights and fall times are in the zero-action rows.
 
-**E. Free flight.** Velocity changes agree to the relative error in the "velocity change" rows:
-masses, inertias, anchors, torque mapping and Bullet's link damping are reproduced; the absolute
-rows are float32 round-off on speeds of several rad/s.
+**E. Free flight.** Hopper, Walker2D, HalfCheetah: velocity changes agree to <= 0.15 %
+(the "velocity change" rows): masses, inertias, anchors, torque mapping and Bullet's link damping
+are reproduced; the absolute rows are float32 round-off on speeds of several rad/s. Ant and
+Humanoid fail because of note F.
+
+**F. Joints with a non-unit MJCF axis move "too slowly" in Bullet (port's to reproduce).**
+Ant: ankle_1..4, axis (±1, 1, 0), |u| = 1.414; Humanoid: right/left_shoulder1 (2, ±1, 1),
+|u| = 2.449, shoulder2 and elbow (0, ∓1, 1) etc., |u| = 1.414. Bullet's `setupRevolute` stores the
+axis unnormalized, so its dynamics (motion subspace, mass matrix, torque, link velocities from
+`computeLinkVelocity`) see a link angular velocity u·qd = |u| û qd, while its kinematics
+(`btQuaternion(axis, q)` normalizes) rotate the link by q about û. MuJoCo normalizes the axis.
+Measured on the Ant (free flight, rest, action 1 on ankle_1): Bullet qd 1.892 rad/s, port
+3.777 (ratio 1.996 = |u|²); the coupled ankles respond with ratio 1.41 = |u|. Free-flight
+velocity-change error 80 % (Ant), 100 % (Humanoid); Humanoid synced joint divergence 0.11 rad
+after one step. With v = |u| qd (MuJoCo's physical joint speed) the Bullet equations are exactly
+MuJoCo's with (i) motor gear divided by |u| on those joints, (ii) the joint position advanced by
+h v / |u| instead of h v each substep (a correction of qpos after each `mjx.step`), (iii) the
+observed joint speed, electricity cost and the bridge's speed conversion using qd = v / |u|
+(joint positions are the same angle in both). The observation and reward checks are unaffected
+(they compare q and qd directly).
 """
