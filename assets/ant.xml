@@ -64,6 +64,10 @@
     <text name="feet" data="front_left_foot front_right_foot left_back_foot right_back_foot"/>
     <numeric name="power" data="2.5"/>
     <numeric name="initial_z" data="0.75"/>
+    <numeric name="axis_norm:ankle_1" data="1.41421356237"/>
+    <numeric name="axis_norm:ankle_2" data="1.41421356237"/>
+    <numeric name="axis_norm:ankle_3" data="1.41421356237"/>
+    <numeric name="axis_norm:ankle_4" data="1.41421356237"/>
   </custom>
   <worldbody>
     <geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="1" friction="1.2 0.005 0.0001"/>

@@ -64,6 +64,12 @@
     <text name="feet" data="right_foot left_foot"/>
     <numeric name="power" data="0.41"/>
     <numeric name="initial_z" data="0.8"/>
+    <numeric name="axis_norm:right_shoulder1" data="2.44948974278"/>
+    <numeric name="axis_norm:right_shoulder2" data="1.41421356237"/>
+    <numeric name="axis_norm:right_elbow" data="1.41421356237"/>
+    <numeric name="axis_norm:left_shoulder1" data="2.44948974278"/>
+    <numeric name="axis_norm:left_shoulder2" data="1.41421356237"/>
+    <numeric name="axis_norm:left_elbow" data="1.41421356237"/>
   </custom>
   <worldbody>
     <geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="1" friction="0.64 0.005 0.0001"/>

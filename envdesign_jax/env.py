@@ -88,6 +88,10 @@ class _Model:
   body_inertia: np.ndarray
   body_root: np.ndarray
   dt: float
+  floating: bool                # torso on a free joint (Ant, Humanoid): its pose is read current
+  torso_part: int               # index of part:torso among part_sites (-1 if none)
+  act_axis_norm: np.ndarray     # [nu] |MJCF axis| of each actuated joint (Bullet's dynamics)
+  dof_axis_norm: np.ndarray     # [nv] the same per dof (1 for free/slide and unit axes)
 
 
 @functools.lru_cache(maxsize=None)
@@ -105,6 +109,14 @@ def load_model(robot: str) -> _Model:
   if min(feet) < 0 or torso < 0 or not sites:
     raise RuntimeError(f"{spec.asset}: missing torso, feet {spec.feet} or part:* sites")
   foot_of_geom = np.stack([mj.geom_bodyid == b for b in feet], axis=-1)
+  dof_axis_norm = np.ones(mj.nv, np.float32)
+  for j in range(mj.njnt):
+    k = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_NUMERIC, "axis_norm:" + name(mujoco.mjtObj.mjOBJ_JOINT, j))
+    if k >= 0:
+      dof_axis_norm[mj.jnt_dofadr[j]] = mj.numeric_data[mj.numeric_adr[k]]
+  site_names = [name(mujoco.mjtObj.mjOBJ_SITE, i) for i in sites]
+  floating = bool(np.any(mj.jnt_type[mj.body_jntadr[torso]:mj.body_jntadr[torso] + mj.body_jntnum[torso]]
+                         == mujoco.mjtJoint.mjJNT_FREE)) if mj.body_jntnum[torso] else False
   return _Model(
       mj=mj, mx=mjx.put_model(mj), torso=torso, torso_root=int(mj.body_rootid[torso]),
       part_sites=np.asarray(sites), act_qpos=mj.jnt_qposadr[jnt].copy(),
@@ -113,7 +125,9 @@ def load_model(robot: str) -> _Model:
       floor_geom=mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_GEOM, "floor"),
       foot_of_geom=foot_of_geom, body_mass=mj.body_mass.astype(np.float32),
       body_inertia=mj.body_inertia.astype(np.float32), body_root=mj.body_rootid.copy(),
-      dt=float(mj.opt.timestep))
+      dt=float(mj.opt.timestep), floating=floating,
+      torso_part=site_names.index("part:torso") if "part:torso" in site_names else -1,
+      act_axis_norm=dof_axis_norm[mj.jnt_dofadr[jnt]].copy(), dof_axis_norm=dof_axis_norm)
 
 
 class LocomotionEnv(brax_base.Env):
@@ -147,14 +161,31 @@ class LocomotionEnv(brax_base.Env):
     return self.params
 
   # ---- readings off MJX data ----
-  def _kinematic_readings(self, d):
+  def _kinematic_readings(self, d, d_lag=None):
+    """What the originals read off Bullet: (torso COM, roll/pitch/yaw, torso COM velocity,
+    mean part x/y, joint features, scaled joint positions, 0.1 * joint speeds).
+
+    ``d`` is refreshed to the current qpos/qvel; ``d_lag`` is the data as the last mjx.step left
+    it, whose poses are those at the start of that substep. Bullet's getLinkState returns link
+    poses cached at that same point (one substep late) and the link velocity rotated by
+    R_lag R_cur^T; the floating base (getBasePositionAndOrientation/getBaseVelocity) is current.
+    """
     m = self.model
-    torso_xyz = d.xipos[m.torso]
-    rpy = observation.euler_from_matrix(d.ximat[m.torso])
-    vel = observation.point_velocity(d.cvel[m.torso], d.subtree_com[m.torso_root], torso_xyz)
-    body_xy = jnp.mean(d.site_xpos[m.part_sites, :2], axis=0)
+    d_lag = d if d_lag is None else d_lag
+    vel_cur = observation.point_velocity(d.cvel[m.torso], d.subtree_com[m.torso_root],
+                                         d.xipos[m.torso])
+    parts = d_lag.site_xpos[m.part_sites, :2]
+    if m.floating:
+      torso_xyz, rot, vel = d.xipos[m.torso], d.ximat[m.torso], vel_cur
+      if m.torso_part >= 0:
+        parts = parts.at[m.torso_part].set(d.site_xpos[m.part_sites[m.torso_part], :2])
+    else:
+      torso_xyz, rot = d_lag.xipos[m.torso], d_lag.ximat[m.torso]
+      vel = rot @ (d.ximat[m.torso].T @ vel_cur)
+    rpy = observation.euler_from_matrix(rot)
+    body_xy = jnp.mean(parts, axis=0)
     q = d.qpos[m.act_qpos]
-    qdot = d.qvel[m.act_dof]
+    qdot = d.qvel[m.act_dof] / m.act_axis_norm   # Bullet's joint speed (see _physics)
     joints, pos_scaled, speed = observation.joint_features(q, qdot, m.act_lo, m.act_hi)
     return torso_xyz, rpy, vel, body_xy, joints, pos_scaled, speed
 
@@ -182,15 +213,28 @@ class LocomotionEnv(brax_base.Env):
 
   # ---- physics ----
   def _physics(self, params: EnvParams, d, action):
+    """``substeps`` mjx.steps under the action; returns the data as the last mjx.step leaves it.
+
+    Axis norm: Bullet's dynamics use a joint's MJCF axis u unnormalised while its kinematics
+    rotate by q about u/|u| (Ant ankles |u| = sqrt 2, Humanoid arms). Such a joint moves as if
+    its inertia were |u|^2 larger. MuJoCo's joint velocity here is v = |u| qd (the link's true
+    angular rate in Bullet's dynamics), the torque on it tau/|u|, and after each substep the
+    angle is pulled back so that it advances by h v / |u| = h qd, as Bullet's does.
+    """
     m = self.model
-    ctrl = control.torque_ctrl(action, params.torque_scale)
+    ctrl = control.torque_ctrl(action, params.torque_scale) / m.act_axis_norm
     mass, inertia = jnp.asarray(m.body_mass), jnp.asarray(m.body_inertia)
+    odd = np.flatnonzero(np.abs(m.act_axis_norm - 1.0) > 1e-9)
+    odd_q, odd_v, odd_k = m.act_qpos[odd], m.act_dof[odd], 1.0 - 1.0 / m.act_axis_norm[odd]
 
     def substep(d, _):
       xfrc = control.link_damping_xfrc(d.cvel, d.subtree_com[m.body_root], d.xipos, d.ximat,
                                        mass, inertia)
       d = d.replace(ctrl=ctrl, xfrc_applied=xfrc)
-      return mjx.step(m.mx, d), None
+      d = mjx.step(m.mx, d)
+      if odd.size:
+        d = d.replace(qpos=d.qpos.at[odd_q].add(-m.dt * d.qvel[odd_v] * odd_k))
+      return d, None
 
     d, _ = jax.lax.scan(substep, d, None, length=self.config.substeps)
     return d
@@ -230,8 +274,9 @@ class LocomotionEnv(brax_base.Env):
     action = action.astype(jnp.float32)
     finite = jnp.all(jnp.isfinite(action))
     a = jnp.where(finite, action, 0.0)
-    d = self._refresh(self._physics(params, state.data, a))
-    readings = self._kinematic_readings(d)
+    d_lag = self._physics(params, state.data, a)
+    d = self._refresh(d_lag)
+    readings = self._kinematic_readings(d, d_lag)
     torso_xyz, rpy, _, body_xy, _, pos_scaled, speed = readings
     obs = self._observe(readings, state.initial_z, state.feet_contact)
 
@@ -251,7 +296,7 @@ class LocomotionEnv(brax_base.Env):
     terminated = fell | ~state_finite | ~finite
     t = state.t + 1
     truncated = (t >= self.config.episode_length) & ~terminated
-    feet = self._feet_contact(d)
+    feet = self._feet_contact(d_lag)
 
     new = EnvState(data=d, obs=obs, reward=r.astype(jnp.float32),
                    terminated=terminated.astype(jnp.float32),

@@ -136,6 +136,11 @@ def check_model(robot, env=None):
       worst_rng = max(worst_rng, np.abs(np.array(info[8:10]) - mj.jnt_range[jid]).max() /
                       (info[9] - info[8]))
   rows.append(_row("1 model", "joint axes (world, q=0), worst abs err", "", "", worst_ax, MODEL_TOL))
+  norms = {n: np.linalg.norm(p.getJointInfo(b, j)[13]) for j, n in zip(lay.joints, lay.names)}
+  odd = {n: v for n, v in norms.items() if abs(v - 1.0) > 1e-6}
+  rows.append(_row("1 model", "joint axis norms |u| (Bullet dynamics uses u unnormalized, note F)",
+                   ", ".join(f"{n} {v:.3f}" for n, v in odd.items())[:60] or "all 1", "all 1",
+                   max([abs(v - 1.0) for v in norms.values()], default=0.0), None))
   rows.append(_row("1 model", "joint anchors (world, q=0), worst err (m)", "", "", worst_anchor,
                    MODEL_TOL))
   rows.append(_row("1 model", "joint ranges, worst err / range", "", "", worst_rng, MODEL_TOL))

@@ -303,17 +303,19 @@ def test_resume_equals_uninterrupted_run(tmp_path):
 # ----------------------------------------------------------------------------------------------
 
 
-@pytest.mark.slow
 def test_hopper_learns():
-  """A short TD3 run on the MJX Hopper beats its random start (compiles for ~3 min on CPU)."""
+  """The CPU main job's settings on the MJX Hopper (2 seeds, 20k env steps, 64-64 networks)
+  beat the random start: the issue's learning check on a robot in CI (about 2.5 min on a
+  2-core CPU, two thirds of it compiling; not marked slow since that is under 3 min)."""
   envdesign_jax = pytest.importorskip("envdesign_jax")
   if not hasattr(envdesign_jax, "make"):
     pytest.skip("envdesign_jax.make not available")
   env = envdesign_jax.make("hopper")
-  cfg = TD3Config(total_steps=8000, start_steps=1000, eval_every=1000, eval_episodes=5,
+  cfg = TD3Config(total_steps=20_000, start_steps=2_000, eval_every=2_000, eval_episodes=5,
                   hidden_sizes=(64, 64))
   train = td3_lib.make_train(cfg, env)
-  out = jax.jit(jax.vmap(train))(jax.random.split(jax.random.PRNGKey(0), 2))
+  keys = jnp.stack([jax.random.PRNGKey(0), jax.random.PRNGKey(1)])
+  out = jax.jit(jax.vmap(train))(keys)
   ret = np.asarray(out.metrics["test_return"])
   assert ret[:, -3:].mean() > ret[:, :2].mean() + 50.0, ret
 

@@ -370,7 +370,7 @@ def assemble(pb, src):
                 rng = (C["lower"], C["upper"])
             joints.append({"name": C["joint_name"], "type": "hinge" if jt == 0 else "slide",
                            "anchor": C["frame_pos"].copy(), "axis": axis, "range_pb": rng,
-                           "dummy": c})
+                           "dummy": c, "axis_norm": float(np.linalg.norm(C["axis_world"]))})
         bodies[l] = {"link": l, "name": L["name"], "parent": parent_real, "pos": pos,
                      "free": free, "joints": joints, "mass": L["mass"], "inertia": L["inertia"],
                      "com_pos": L["com_pos"], "com_R": L["com_R"],
@@ -502,6 +502,13 @@ def write_xml(key, pb, src, src_name, bodies, world_sites, excludes, pair_info):
     A(f'    <text name="feet" data="{" ".join(pb["feet"])}"/>')
     A(f'    <numeric name="power" data="{pb["power"]:g}"/>')
     A(f'    <numeric name="initial_z" data="{fmt(pb["initial_z"])}"/>')
+    # Bullet's dynamics use the MJCF joint axis as written (not normalised) while its kinematics
+    # normalise it: a joint with |axis| = n moves as if its inertia were n^2 larger. The env
+    # reproduces this from these numbers (envdesign_jax/env.py, "axis norm").
+    for B in bodies.values():
+        for j in B["joints"]:
+            if abs(j["axis_norm"] - 1.0) > 1e-9:
+                A(f'    <numeric name="axis_norm:{j["name"]}" data="{j["axis_norm"]:.12g}"/>')
     A('  </custom>')
     A('  <worldbody>')
     A(f'    <geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="1" '

@@ -56,6 +56,11 @@ def _param_fields(params) -> list[str]:
 
 
 def _with(params, values: dict):
+  """``params`` with ``values`` replaced, range-checked by factors.make_params for EnvParams."""
+  if values and not isinstance(params, probe_envs.ProbeParams):
+    from envdesign_jax.factors import EnvParams, make_params
+    if isinstance(params, EnvParams):
+      make_params(**values)                        # raises a ValueError naming a bad value
   return params.replace(**{k: jnp.asarray(v, jnp.float32) for k, v in values.items()})
 
 

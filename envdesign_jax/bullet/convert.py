@@ -66,6 +66,12 @@ def _mj_joints(mj):
   return out
 
 
+def _axis_norm(robot: str):
+  """Per-dof |MJCF axis| the port applies (1 except the Ant's ankles and Humanoid's arms)."""
+  from envdesign_jax.env import load_model
+  return load_model(robot).dof_axis_norm
+
+
 def _free_joint(mj):
   for name, typ, qa, da, b in _mj_joints(mj):
     if typ == FREE:
@@ -87,7 +93,8 @@ def to_mujoco(robot: str, state: BulletState, names=None):
       if name not in by_name:
         raise KeyError(f"{robot}: MuJoCo joint {name!r} has no PyBullet joint of that name")
       i = by_name[name]
-      qpos[qa], qvel[da] = state.q[i], state.qd[i]
+      # the port's joint velocity is |axis| * Bullet's joint speed (env.py, "axis norm")
+      qpos[qa], qvel[da] = state.q[i], state.qd[i] * _axis_norm(robot)[da]
       seen.add(name)
     elif typ == FREE:
       rc = quat_xyzw_to_mat(state.base_orn)            # COM frame in world
@@ -120,7 +127,7 @@ def from_mujoco(robot: str, qpos, qvel, like: BulletState | None = None, names=N
   for name, typ, qa, da, b in _mj_joints(mj):
     if typ in (HINGE, SLIDE):
       i = by_name[name]
-      q[i], qd[i] = qpos[qa], qvel[da]
+      q[i], qd[i] = qpos[qa], qvel[da] / _axis_norm(robot)[da]
     elif typ == FREE:
       pb = qpos[qa:qa + 3]
       quat = qpos[qa + 3:qa + 7] / np.linalg.norm(qpos[qa + 3:qa + 7])

@@ -92,6 +92,12 @@ shrink the disagreement but not remove it.
 friction as the product 0.8 x geom friction, 1 mm margin; the port: MuJoCo soft contacts
 (solref 0.01 1, Newton 1 iteration, pyramidal cone). One synced step diverges by the "1-step"
 rows, ten steps by the "10-step" rows; resting heights and fall times are in the zero-action rows.
+Random-policy returns agree within 4 % (Hopper, Walker2D); HalfCheetah's Bullet return is
+-1262 vs the port's -394 per 1000 steps, most likely (not yet isolated) note C: Bullet flags
+shin/thigh contacts at up to ~1 cm separation, and each such flag makes the alive term -1 instead
+of +1. Ant episodes end earlier in Bullet (844 vs 990 steps). Check-6 rows and PARITY.md as a whole
+predate the fixes of notes A and F; rerun `python -m envdesign_jax.parity --all --out PARITY.md`
+(about 27 min on 2 CPU cores) after them.
 
 **E. Free flight.** Hopper, Walker2D, HalfCheetah: velocity changes agree to <= 0.15 %
 (the "velocity change" rows): masses, inertias, anchors, torque mapping and Bullet's link damping

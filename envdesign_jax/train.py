@@ -1,0 +1,254 @@
+"""Train TD3 on a locomotion env: every seed (and condition) in one vmapped, jitted program.
+
+    python -m envdesign_jax.train                               # small CPU run -> runs/default/
+    python -m envdesign_jax.train --robot hopper --seeds 10 --steps 1000000 --full
+    python -m envdesign_jax.train --robot walker2d --survival-bonus 5 --eval-survival-bonus 0
+    python -m envdesign_jax.train --robot hopper --condition kappa=0 --condition kappa=0.5
+
+Without ``--full`` / ``--small`` the size follows the machine: on a GPU the study's full-size
+settings (10 seeds, 1M env steps, 25k random start steps, 10 test episodes every 5000 steps,
+256-256 networks); on a CPU a small run that finishes within minutes (2 seeds, 20k env steps,
+2k random start steps, 5 test episodes every 2000 steps, 64-64 networks). Any option given on
+the command line overrides the preset. The run folder gets config.json, curves.csv, curves.png,
+timing.json and orbax checkpoints; running the same command again resumes from the last one.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import sys
+
+PRESETS = {
+    # The study: TD3 reference settings and the paper's budget.
+    "full": dict(seeds=10, steps=1_000_000, start_steps=25_000, eval_every=5_000,
+                 eval_episodes=10, hidden="256,256", segment_evals=20),
+    # A CPU demonstration: scaled down everywhere (networks included) to finish in minutes.
+    "small": dict(seeds=2, steps=20_000, start_steps=2_000, eval_every=2_000, eval_episodes=5,
+                  hidden="64,64", segment_evals=2),
+}
+
+
+def _env_fields():
+  """(static EnvConfig fields, traced EnvParams fields) as dataclass Field lists."""
+  from envdesign_jax.factors import EnvConfig, EnvParams
+  static = [f for f in dataclasses.fields(EnvConfig) if f.name != "robot"]
+  return static, list(dataclasses.fields(EnvParams))
+
+
+def _value(text: str):
+  low = text.lower()
+  if low in ("true", "false"):
+    return low == "true"
+  for cast in (int, float):
+    try:
+      return cast(text)
+    except ValueError:
+      pass
+  return text
+
+
+def _pairs(items, what):
+  out = {}
+  for item in items or []:
+    for part in item.split(","):
+      if "=" not in part:
+        raise SystemExit(f"{what}: expected KEY=VALUE, got {part!r}")
+      k, v = part.split("=", 1)
+      out[k.strip().replace("-", "_")] = _value(v.strip())
+  return out
+
+
+def build_parser() -> argparse.ArgumentParser:
+  from envdesign_jax.agents.td3 import TD3Config
+  d = TD3Config()
+  p = argparse.ArgumentParser(
+      prog="python -m envdesign_jax.train", description=__doc__,
+      formatter_class=argparse.RawDescriptionHelpFormatter)
+  g = p.add_argument_group("run")
+  g.add_argument("--robot", default="hopper",
+                 help="hopper, walker2d, halfcheetah, ant, humanoid, or probe:point_mass "
+                      "(a tiny test env) (default: hopper)")
+  size = g.add_mutually_exclusive_group()
+  size.add_argument("--full", action="store_true",
+                    help="the study's full-size settings (default on a GPU)")
+  size.add_argument("--small", action="store_true",
+                    help="the small CPU demonstration settings (default on a CPU)")
+  g.add_argument("--seeds", type=int, help="number of seeds, trained together in one program "
+                 "(full 10, small 2)")
+  g.add_argument("--first-seed", type=int, default=0,
+                 help="seeds are first-seed .. first-seed+seeds-1 (default 0)")
+  g.add_argument("--steps", type=int, help="env steps per run (full 1000000, small 20000)")
+  g.add_argument("--condition", action="append", metavar="K=V[,K=V]",
+                 help="one condition trained alongside the others in the same program (repeat "
+                      "the flag): traced env factors (kappa, torque_scale, ...), eval_<factor> "
+                      "for the test env only, or traced agent settings (infinite_bootstrap, "
+                      "expl_noise, discount, tau, actor_lr, critic_lr, policy_noise, "
+                      "noise_clip)")
+  g.add_argument("--name", default=None, help="run folder name under --runs-dir "
+                 "(default: 'default' for the plain small run, else built from the options)")
+  g.add_argument("--runs-dir", default="runs", help="parent folder of run folders (runs)")
+  g.add_argument("--run-dir", default=None, help="explicit run folder (overrides --name)")
+  g.add_argument("--segment-evals", type=int,
+                 help="evaluation periods between checkpoints/progress lines (full 20, small 2)")
+  g.add_argument("--max-periods", type=int, default=None,
+                 help="stop after this many evaluation periods (resume later by rerunning)")
+  g.add_argument("--no-resume", action="store_true",
+                 help="start over even if the run folder holds a checkpoint of this run")
+  g.add_argument("--no-checkpoint", action="store_true", help="write no checkpoints")
+  g.add_argument("--no-checkpoint-buffer", action="store_true",
+                 help="checkpoint only the agent (networks, targets, Adam states), not the "
+                      "replay buffer/env states: smaller, but the run cannot resume")
+  g.add_argument("--jax-cache", default=os.environ.get(
+      "JAX_COMPILATION_CACHE_DIR", os.path.join(os.path.expanduser("~"), ".cache",
+                                                "envdesign_jax", "xla")),
+                 help="persistent XLA compilation cache (a rerun skips most of the compile); "
+                      "'' to disable")
+
+  g = p.add_argument_group("agent (TD3; defaults are the study's)")
+  g.add_argument("--start-steps", type=int, help="env steps of uniform random actions before "
+                 "learning (TD3 reference 25000 = full; small 2000)")
+  g.add_argument("--eval-every", type=int, help="env steps between evaluations (full 5000, "
+                 "small 2000)")
+  g.add_argument("--eval-episodes", type=int, help="deterministic test episodes per evaluation "
+                 "(full 10, small 5)")
+  g.add_argument("--eval-max-steps", type=int, default=None,
+                 help="cap on a test episode's agent steps (default: the env's time limit)")
+  g.add_argument("--hidden", help="hidden layer sizes of actor and critics, comma separated "
+                 "(full 256,256, small 64,64)")
+  g.add_argument("--batch-size", type=int, default=d.batch_size, help=f"({d.batch_size})")
+  g.add_argument("--buffer-size", type=int, default=None,
+                 help="replay capacity (default: the whole run)")
+  g.add_argument("--policy-freq", type=int, default=d.policy_freq,
+                 help=f"critic updates per actor/target update ({d.policy_freq})")
+  g.add_argument("--discount", type=float, default=d.discount, help=f"({d.discount})")
+  g.add_argument("--tau", type=float, default=d.tau, help=f"target update rate ({d.tau})")
+  g.add_argument("--lr", type=float, default=None, help="Adam learning rate of both actor and "
+                 "critics (sets --actor-lr and --critic-lr)")
+  g.add_argument("--actor-lr", type=float, default=d.actor_lr, help=f"({d.actor_lr})")
+  g.add_argument("--critic-lr", type=float, default=d.critic_lr, help=f"({d.critic_lr})")
+  g.add_argument("--expl-noise", type=float, default=d.expl_noise,
+                 help=f"std of the Gaussian exploration noise ({d.expl_noise}; the study uses "
+                      "0.2 for PD control)")
+  g.add_argument("--policy-noise", type=float, default=d.policy_noise,
+                 help=f"target policy smoothing noise std ({d.policy_noise})")
+  g.add_argument("--noise-clip", type=float, default=d.noise_clip,
+                 help=f"target policy smoothing clip ({d.noise_clip})")
+  g.add_argument("--infinite-bootstrap", action=argparse.BooleanOptionalAction,
+                 default=d.infinite_bootstrap,
+                 help="bootstrap through time-limit endings (target r + gamma Q(s')) instead of "
+                      "treating them as terminal; falls are always terminal (default: off)")
+
+  static, traced = _env_fields()
+  g = p.add_argument_group("env, static options (a change recompiles)")
+  for f in static:
+    flag = "--" + f.name.replace("_", "-")
+    if isinstance(f.default, bool):
+      g.add_argument(flag, action=argparse.BooleanOptionalAction, default=None,
+                     help=f"(default {f.default})")
+    else:
+      g.add_argument(flag, type=type(f.default), default=None, help=f"(default {f.default})")
+  g = p.add_argument_group("env, traced factors (training env; see envdesign_jax.factors)")
+  for f in traced:
+    g.add_argument("--" + f.name.replace("_", "-"), type=float, default=None,
+                   help=f"(default: the robot's own, {f.default} for most)")
+  g = p.add_argument_group("test env (the evaluations; default: the training values)")
+  for f in traced:
+    g.add_argument("--eval-" + f.name.replace("_", "-"), type=float, default=None,
+                   dest="eval_" + f.name, help=f"test value of {f.name}")
+  g.add_argument("--env-option", action="append", metavar="K=V",
+                 help="any other option for envdesign_jax.make (or a probe env's params)")
+  return p
+
+
+def main(argv=None) -> int:
+  p = build_parser()
+  a = p.parse_args(argv)
+  if a.jax_cache:
+    import jax
+    jax.config.update("jax_compilation_cache_dir", a.jax_cache)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 2.0)
+  import jax
+  import numpy as np
+  from envdesign_jax.agents import runner
+  from envdesign_jax.agents.td3 import TD3Config
+
+  backend = jax.default_backend()
+  preset_name = "full" if a.full else "small" if a.small else (
+      "full" if backend in ("gpu", "cuda", "rocm", "tpu") else "small")
+  preset = PRESETS[preset_name]
+  pick = lambda name: getattr(a, name) if getattr(a, name) is not None else preset[name]
+
+  static, traced = _env_fields()
+  probe = a.robot.startswith("probe:")
+  env_kwargs, eval_kwargs = {}, {}
+  if not probe:
+    for f in static + traced:
+      v = getattr(a, f.name)
+      if v is not None:
+        env_kwargs[f.name] = v
+    for f in traced:
+      v = getattr(a, "eval_" + f.name)
+      if v is not None:
+        eval_kwargs[f.name] = v
+  env_kwargs.update(_pairs(a.env_option, "--env-option"))
+  conditions = [_pairs([c], "--condition") for c in (a.condition or [])]
+
+  actor_lr = a.lr if a.lr is not None else a.actor_lr
+  critic_lr = a.lr if a.lr is not None else a.critic_lr
+  try:
+    config = TD3Config(
+        total_steps=pick("steps"), start_steps=pick("start_steps"),
+        eval_every=pick("eval_every"), eval_episodes=pick("eval_episodes"),
+        eval_max_steps=a.eval_max_steps, batch_size=a.batch_size, buffer_size=a.buffer_size,
+        hidden_sizes=tuple(int(h) for h in str(pick("hidden")).split(",") if h),
+        policy_freq=a.policy_freq, discount=a.discount, tau=a.tau, actor_lr=actor_lr,
+        critic_lr=critic_lr, expl_noise=a.expl_noise, policy_noise=a.policy_noise,
+        noise_clip=a.noise_clip, infinite_bootstrap=a.infinite_bootstrap)
+  except ValueError as e:
+    p.error(str(e))
+  n_seeds = pick("seeds")
+  if n_seeds < 1:
+    p.error(f"--seeds must be >= 1, got {n_seeds}")
+  seeds = list(range(a.first_seed, a.first_seed + n_seeds))
+
+  if a.run_dir:
+    run_dir = a.run_dir
+  else:
+    plain = (argv if argv is not None else sys.argv[1:]) in ([], ["--small"])
+    name = a.name or ("default" if plain else "_".join(
+        [a.robot.replace(":", "-"), preset_name, f"{config.total_steps // 1000}k"] +
+        [f"{k}{v}" for k, v in sorted({**env_kwargs, **{"eval_" + k: v for k, v in
+                                                         eval_kwargs.items()}}.items())] +
+        (["ib"] if config.infinite_bootstrap else []) +
+        ([f"{len(conditions)}cond"] if conditions else [])))
+    run_dir = os.path.join(a.runs_dir, name)
+
+  dev = jax.devices()[0]
+  print(f"envdesign_jax.train: {a.robot}, {len(seeds)} seed(s) x {max(1, len(conditions))} "
+        f"condition(s), {config.total_steps} env steps, preset '{preset_name}' on "
+        f"{dev.platform}:{dev.device_kind} -> {run_dir}", flush=True)
+  try:
+    result = runner.train_run(
+        a.robot, config, seeds, run_dir, env_kwargs=env_kwargs, eval_kwargs=eval_kwargs,
+        conditions=conditions or None, segment_evals=pick("segment_evals"),
+        resume=not a.no_resume, max_periods=a.max_periods, checkpoint=not a.no_checkpoint,
+        checkpoint_buffer=not a.no_checkpoint_buffer,
+        log=lambda s: print(s, flush=True), record_extra={"preset": preset_name})
+  except ValueError as e:
+    print(f"error: {e}", file=sys.stderr)
+    return 2
+  df = result.curves
+  last = df[df.env_steps == df.env_steps.max()]
+  for cond, g in last.groupby("condition", sort=False):
+    r = g.test_return.to_numpy()
+    print(f"final test return [{cond}] at {int(df.env_steps.max())} env steps: "
+          f"{np.mean(r):.1f} +- {np.std(r):.1f} over {len(r)} seeds")
+  state = "finished" if result.finished else f"stopped at period {result.periods_done}"
+  print(f"{state}; curves: {os.path.join(run_dir, 'curves.csv')}, plot: "
+        f"{os.path.join(run_dir, 'curves.png')}")
+  return 0
+
+
+if __name__ == "__main__":
+  sys.exit(main())
