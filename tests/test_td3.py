@@ -5,8 +5,6 @@ Compiled programs are shared through module-scope fixtures; networks and runs ar
 """
 from __future__ import annotations
 
-import os
-
 import jax
 import jax.numpy as jnp
 import numpy as np

@@ -186,7 +186,7 @@ class LaggedReadings:
       sites = jnp.where(jnp.asarray(cur_site)[:, None], dc.site_xpos[m.part_sites],
                         dl.site_xpos[m.part_sites])
       body_xy = jnp.mean(sites[:, :2], axis=0)
-      joints, pos_scaled, speed = OB.joint_features(qpos[m.act_qpos], qvel[m.act_dof],
+      joints, pos_scaled, speed = OB.joint_features(qpos[m.act_qpos], qvel[m.act_dof] / m.act_axis_norm,
                                                     m.act_lo, m.act_hi)
       more = OB.base_features(torso_xyz[2], iz, body_xy, rpy, v)
       obs = OB.assemble(more, joints, feet if env.config.contacts else None)
