@@ -77,6 +77,7 @@ class _Model:
   torso: int
   torso_root: int
   part_sites: np.ndarray
+  act_jnt: np.ndarray
   act_qpos: np.ndarray
   act_dof: np.ndarray
   act_lo: np.ndarray
@@ -119,7 +120,7 @@ def load_model(robot: str) -> _Model:
                          == mujoco.mjtJoint.mjJNT_FREE)) if mj.body_jntnum[torso] else False
   return _Model(
       mj=mj, mx=mjx.put_model(mj), torso=torso, torso_root=int(mj.body_rootid[torso]),
-      part_sites=np.asarray(sites), act_qpos=mj.jnt_qposadr[jnt].copy(),
+      part_sites=np.asarray(sites), act_jnt=jnt.copy(), act_qpos=mj.jnt_qposadr[jnt].copy(),
       act_dof=mj.jnt_dofadr[jnt].copy(), act_lo=mj.jnt_range[jnt, 0].astype(np.float32),
       act_hi=mj.jnt_range[jnt, 1].astype(np.float32), gear=mj.actuator_gear[:, 0].copy(),
       floor_geom=mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_GEOM, "floor"),
@@ -145,6 +146,7 @@ class LocomotionEnv(brax_base.Env):
   @property
   def observation_size(self) -> int:
     n = 8 + 2 * self.spec.action_size
+    n += 3 * self.spec.action_size if self.config.joint_positions else 0
     return n + (len(self.spec.feet) if self.config.contacts else 0)
 
   @property
@@ -201,10 +203,19 @@ class LocomotionEnv(brax_base.Env):
     hit = (touching & with_floor)[:, None] & jnp.asarray(m.foot_of_geom)[other]
     return jnp.any(hit, axis=0).astype(jnp.float32)
 
-  def _observe(self, readings, initial_z, feet_contact):
-    torso_xyz, rpy, vel, body_xy, joints, _, _ = readings
+  def _joint_xyz(self, d_lag, torso_xyz):
+    """[3 * n] world position of each actuated joint (its anchor, where PyBullet puts the joint's
+    link frame, read one substep late like every link) minus the torso COM."""
+    return (d_lag.xanchor[self.model.act_jnt] - torso_xyz).reshape(-1)
+
+  def _observe(self, readings, initial_z, feet_contact, d_lag=None):
+    """The observation: the originals' calc_state, contacts optional, joint positions appended
+    when config.joint_positions (from ``d_lag``, the data the last substep left)."""
+    torso_xyz, rpy, vel, body_xy, joints = readings[:5]
     more = observation.base_features(torso_xyz[2], initial_z, body_xy, rpy, vel)
-    return observation.assemble(more, joints, feet_contact if self.config.contacts else None)
+    extra = self._joint_xyz(d_lag, torso_xyz) if self.config.joint_positions else None
+    return observation.assemble(more, joints, feet_contact if self.config.contacts else None,
+                                extra)
 
   def _refresh(self, d):
     """Positions, com frames and velocities for the current qpos/qvel (no collision, no solve)."""
@@ -259,7 +270,7 @@ class LocomotionEnv(brax_base.Env):
     zero = jnp.zeros((), jnp.float32)
     info = {k: zero for k in reward.TERMS}
     info["nonfinite_action"] = zero
-    return EnvState(data=d, obs=self._observe(readings, initial_z, feet), reward=zero,
+    return EnvState(data=d, obs=self._observe(readings, initial_z, feet, d), reward=zero,
                     terminated=zero, truncated=zero, t=jnp.zeros((), jnp.int32),
                     initial_z=initial_z, body_xy=readings[3], feet_contact=feet, key=key,
                     info=info)
@@ -278,7 +289,7 @@ class LocomotionEnv(brax_base.Env):
     d = self._refresh(d_lag)
     readings = self._kinematic_readings(d, d_lag)
     torso_xyz, rpy, _, body_xy, _, pos_scaled, speed = readings
-    obs = self._observe(readings, state.initial_z, state.feet_contact)
+    obs = self._observe(readings, state.initial_z, state.feet_contact, d_lag)
 
     z = obs[0] + state.initial_z
     alive_ok = reward.is_alive(self.spec, z, rpy[1], state.feet_contact)
@@ -342,7 +353,7 @@ _PARAM_FIELDS = {f.name for f in dataclasses.fields(EnvParams)}
 def make(robot: str, **factors) -> LocomotionEnv:
   """The env of ``robot`` (hopper, walker2d, halfcheetah, ant, humanoid) with factor values.
 
-  Static options (EnvConfig): episode_length, contacts, control, substeps.
+  Static options (EnvConfig): episode_length, contacts, joint_positions, control, substeps.
   Traced options (EnvParams): torque_scale, init_noise, kappa, survival_bonus (default: the
   robot's own alive value, 2 for Humanoid, else 1). Unknown names raise a ValueError.
   """

@@ -17,7 +17,8 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-CONTROL_MODES = ("torque", "pd")
+# "pd" (PD targets, the study's factor 6) is not implemented yet: asking for it raises.
+CONTROL_MODES = ("torque",)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -27,12 +28,16 @@ class EnvConfig:
   robot: str = "hopper"
   episode_length: int = 1000      # the originals' gym time limit, in env steps
   contacts: bool = True           # foot contact flags in the observation
-  control: str = "torque"         # "torque": a -> power*power_coef*clip(a); "pd": a -> target angle
+  joint_positions: bool = False   # append each actuated joint's Cartesian position - torso COM
+  control: str = "torque"         # "torque": a -> power*power_coef*clip(a)
   substeps: int = 4               # physics steps per env step (Bullet's frame_skip)
 
   def __post_init__(self):
     if not isinstance(self.episode_length, int) or self.episode_length < 1:
       raise ValueError(f"episode_length must be an int >= 1, got {self.episode_length!r}")
+    for flag in ("contacts", "joint_positions"):
+      if not isinstance(getattr(self, flag), bool):
+        raise ValueError(f"{flag} must be True or False, got {getattr(self, flag)!r}")
     if self.control not in CONTROL_MODES:
       raise ValueError(f"control must be one of {CONTROL_MODES}, got {self.control!r}")
     if not isinstance(self.substeps, int) or self.substeps < 1:

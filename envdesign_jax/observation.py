@@ -51,7 +51,8 @@ def base_features(torso_z, initial_z, body_xy, rpy, torso_vel):
                     0.3 * vx, 0.3 * vy, 0.3 * vz, roll, pitch])
 
 
-def assemble(more, joints, feet_contact):
-  """Concatenates the features and clips to [-5, 5] as the originals do."""
-  parts = [more, joints] + ([feet_contact] if feet_contact is not None else [])
+def assemble(more, joints, feet_contact, extra=None):
+  """Concatenates the features (contacts and extra optional) and clips to [-5, 5] as the
+  originals do."""
+  parts = [more, joints] + [x for x in (feet_contact, extra) if x is not None]
   return jnp.clip(jnp.concatenate(parts), -OBS_CLIP, OBS_CLIP)

@@ -237,3 +237,24 @@ def test_electricity_and_joint_limit_costs_hand_values():
   assert abs(float(reward.electricity(a, speed, 1.0)) - want) < 1e-6
   assert abs(float(reward.electricity(a, speed, 4.25)) - 4.25 * want) < 1e-5
   assert abs(float(reward.joints_at_limit(jnp.array([0.995, -1.2, 0.5]))) + 0.2) < 1e-7
+
+
+def test_state_features_contacts_off_and_joint_positions():
+  """Removing contacts shrinks the observation by the feet; joint positions append, per actuated
+  joint, its anchor minus the torso COM (checked against MuJoCo's own CPU kinematics, float64)."""
+  import mujoco
+  env = E.make("walker2d", contacts=False, joint_positions=True)
+  assert env.observation_size == 22 - 2 + 3 * 6
+  s = jax.jit(env.reset_state)(env.default_params, jax.random.PRNGKey(12))
+  assert s.obs.shape == (env.observation_size,)
+  m = env.model
+  d = mujoco.MjData(m.mj)
+  d.qpos[:] = np.asarray(s.data.qpos, np.float64)
+  mujoco.mj_kinematics(m.mj, d)
+  want = (d.xanchor[m.act_jnt] - d.xipos[m.torso]).reshape(-1)
+  np.testing.assert_allclose(np.asarray(s.obs)[20:], want, atol=1e-5)
+  base = E.make("walker2d")   # same reset key: the first 20 entries do not depend on the options
+  s0 = jax.jit(base.reset_state)(base.default_params, jax.random.PRNGKey(12))
+  np.testing.assert_allclose(np.asarray(s.obs)[:20], np.asarray(s0.obs)[:20], atol=1e-6)
+  with pytest.raises(ValueError, match="control must be one of"):
+    E.make("hopper", control="pd")
