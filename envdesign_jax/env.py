@@ -276,13 +276,34 @@ class LocomotionEnv(brax_base.Env):
                     info=info)
 
   def step_state(self, params: EnvParams, state: EnvState, action: jax.Array) -> EnvState:
-    """One env step. A non-finite action leaves the physics untouched and ends the episode
-    (terminated = 1, reward 0, info['nonfinite_action'] = 1): the originals assert on it."""
+    """One agent step: the action held for ``config.action_repeat`` env steps (rewards and reward
+    terms summed; an ending inside the repeat ends it there; ``t`` counts env steps, so the time
+    limit stays 1000 env steps). A non-finite action leaves the physics untouched and ends the
+    episode (terminated = 1, reward 0, info['nonfinite_action'] = 1): the originals assert on it."""
     action = jnp.asarray(action)
     if action.shape != (self.action_size,):
       raise ValueError(f"{self.spec.name}: action must have shape ({self.action_size},), "
                        f"got {action.shape}")
     action = action.astype(jnp.float32)
+    k = self.config.action_repeat
+    if k == 1:
+      return self._env_step(params, state, action)
+
+    def body(carry, _):
+      s, total, ended = carry
+      s2 = self._env_step(params, s, action)
+      s = jax.tree.map(lambda a, b: jnp.where(ended, a, b), s, s2)
+      total = jax.tree.map(lambda t, x: t + jnp.where(ended, 0.0, x), total, s2.info)
+      ended = ended | ((s.terminated + s.truncated) > 0)
+      return (s, total, ended), None
+
+    zero_info = jax.tree.map(jnp.zeros_like, state.info)
+    (s, total, _), _ = jax.lax.scan(body, (state, zero_info, jnp.asarray(False)), None, length=k)
+    total["nonfinite_action"] = jnp.minimum(total["nonfinite_action"], 1.0)
+    return s.replace(reward=sum(total[t] for t in reward.TERMS).astype(jnp.float32), info=total)
+
+  def _env_step(self, params: EnvParams, state: EnvState, action: jax.Array) -> EnvState:
+    """One env step (``substeps`` physics steps) of a checked float32 action."""
     finite = jnp.all(jnp.isfinite(action))
     a = jnp.where(finite, action, 0.0)
     d_lag = self._physics(params, state.data, a)
@@ -353,7 +374,8 @@ _PARAM_FIELDS = {f.name for f in dataclasses.fields(EnvParams)}
 def make(robot: str, **factors) -> LocomotionEnv:
   """The env of ``robot`` (hopper, walker2d, halfcheetah, ant, humanoid) with factor values.
 
-  Static options (EnvConfig): episode_length, contacts, joint_positions, control, substeps.
+  Static options (EnvConfig): episode_length, contacts, joint_positions, control, substeps,
+  action_repeat.
   Traced options (EnvParams): torque_scale, init_noise, kappa, survival_bonus (default: the
   robot's own alive value, 2 for Humanoid, else 1). Unknown names raise a ValueError.
   """

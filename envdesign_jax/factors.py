@@ -31,6 +31,7 @@ class EnvConfig:
   joint_positions: bool = False   # append each actuated joint's Cartesian position - torso COM
   control: str = "torque"         # "torque": a -> power*power_coef*clip(a)
   substeps: int = 4               # physics steps per env step (Bullet's frame_skip)
+  action_repeat: int = 1          # env steps each action is held for (one agent step)
 
   def __post_init__(self):
     if not isinstance(self.episode_length, int) or self.episode_length < 1:
@@ -40,6 +41,8 @@ class EnvConfig:
         raise ValueError(f"{flag} must be True or False, got {getattr(self, flag)!r}")
     if self.control not in CONTROL_MODES:
       raise ValueError(f"control must be one of {CONTROL_MODES}, got {self.control!r}")
+    if not isinstance(self.action_repeat, int) or self.action_repeat < 1:
+      raise ValueError(f"action_repeat must be an int >= 1, got {self.action_repeat!r}")
     if not isinstance(self.substeps, int) or self.substeps < 1:
       raise ValueError(f"substeps must be an int >= 1, got {self.substeps!r}")
 

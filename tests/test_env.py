@@ -258,3 +258,23 @@ def test_state_features_contacts_off_and_joint_positions():
   np.testing.assert_allclose(np.asarray(s.obs)[:20], np.asarray(s0.obs)[:20], atol=1e-6)
   with pytest.raises(ValueError, match="control must be one of"):
     E.make("hopper", control="pd")
+
+
+def test_action_repeat_holds_the_action_and_sums_rewards():
+  """action_repeat=3: one agent step equals three env steps with the same action."""
+  env1, reset, step, _ = compiled("hopper")
+  env3 = E.make("hopper", action_repeat=3)
+  step3 = jax.jit(jax.vmap(env3.step_state))
+  params = batch_params(env1, B)
+  s = reset(params, jax.random.split(jax.random.PRNGKey(13), B))
+  a = jax.random.uniform(jax.random.PRNGKey(14), (B, 3), minval=-1, maxval=1)
+  s3 = step3(params, s, a)
+  s1, total = s, 0.0
+  for _ in range(3):
+    s1 = step(params, s1, a)
+    total = total + np.asarray(s1.reward, np.float64)
+  np.testing.assert_allclose(np.asarray(s3.obs), np.asarray(s1.obs), atol=1e-5)
+  np.testing.assert_allclose(np.asarray(s3.reward), total, rtol=1e-5, atol=1e-5)
+  np.testing.assert_array_equal(np.asarray(s3.t), 3)
+  with pytest.raises(ValueError, match="action_repeat must be an int >= 1, got 0"):
+    E.make("hopper", action_repeat=0)
