@@ -40,6 +40,7 @@ import jax.numpy as jnp
 import optax
 from flax import struct
 
+from envdesign_jax import curriculum as curriculum_lib
 from envdesign_jax import evaluate as evaluate_lib
 from envdesign_jax.agents import buffer as buffer_lib
 
@@ -427,8 +428,10 @@ class TD3:
   """
 
   def __init__(self, config: TD3Config, env, train_params=None, eval_params=None,
-               representation: Callable | None = None):
+               representation: Callable | None = None, curriculum=None):
     self.config, self.env = config, env
+    # {factor: curriculum.Schedule}: training env factors as functions of the env steps so far
+    self.curriculum = curriculum
     self.train_params = env.default_params if train_params is None else train_params
     self.eval_params = self.train_params if eval_params is None else eval_params
     self.agent_params = agent_params(config)
@@ -488,6 +491,7 @@ class TD3:
     return state.replace(eval_key=key, stats=_zero_stats()), metrics
 
   def _env_step(self, state: RunnerState, action, tp) -> RunnerState:
+    tp = curriculum_lib.apply(tp, self.curriculum, state.agent_steps * self.action_repeat)
     env_state, tr = self.env.autoreset_step(tp, state.env_state, action)
     buf = buffer_lib.add(state.buffer, state.env_state.obs, action, tr.reward, tr.obs,
                          tr.terminated, tr.truncated)
@@ -572,14 +576,16 @@ class TD3:
 
 
 def make_train(config: TD3Config, env, train_params=None, eval_params=None,
-               representation: Callable | None = None):
+               representation: Callable | None = None, curriculum=None):
   """Returns ``train(key, train_params=None, eval_params=None, agent_params=None)``.
 
   Pure and jittable; ``jax.vmap(train)(keys)`` trains one seed per key. The env params
   default to ``env.default_params`` (eval: the train params), the agent params to the config's
-  traced fields; pass them to vmap over conditions. ``train.td3`` is the TD3 program object.
+  traced fields; pass them to vmap over conditions. ``curriculum`` ({factor: Schedule}, see
+  envdesign_jax.curriculum) schedules training factors over env steps (evaluation params are
+  not scheduled). ``train.td3`` is the TD3 program object.
   """
-  td3 = TD3(config, env, train_params, eval_params, representation)
+  td3 = TD3(config, env, train_params, eval_params, representation, curriculum)
 
   def train(key, train_params=None, eval_params=None, agent_params=None) -> TrainOutput:
     return td3.train(key, train_params, eval_params, agent_params)

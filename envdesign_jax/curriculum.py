@@ -1,0 +1,67 @@
+"""Curricula: a schedule over env steps for any traced factor, evaluated inside the jitted program.
+
+    from envdesign_jax.curriculum import step_schedule, linear_schedule, apply
+    cur = {"kappa": step_schedule(0.3, 0.0, at=180_000)}             # 0.3, then 0 from 180k
+    cur = {"torque_scale": linear_schedule(1.6, 1.0, 0, 500_000)}    # large to small limits
+    params_now = apply(params, cur, env_steps)                        # jittable, vmappable
+
+A schedule's values are traced leaves (they may differ across a vmapped batch of conditions);
+its kind (step or linear) is static.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+KINDS = ("step", "linear")
+
+
+@struct.dataclass
+class Schedule:
+  """value(t) = start before t0; end from t1; in between ``start`` (step) or the straight line
+  from start at t0 to end at t1 (linear). t counts env steps."""
+
+  start: jax.Array
+  end: jax.Array
+  t0: jax.Array
+  t1: jax.Array
+  kind: str = struct.field(pytree_node=False, default="linear")
+
+  def __call__(self, t):
+    t = jnp.asarray(t, jnp.float32)
+    if self.kind == "step":
+      return jnp.where(t < self.t1, self.start, self.end)
+    frac = jnp.clip((t - self.t0) / jnp.maximum(self.t1 - self.t0, 1e-9), 0.0, 1.0)
+    return self.start + frac * (self.end - self.start)
+
+
+def _f(x):
+  return jnp.asarray(x, jnp.float32)
+
+
+def step_schedule(start, end, at) -> Schedule:
+  """``start`` for env steps < at, then ``end``."""
+  if float(at) < 0:
+    raise ValueError(f"step_schedule: at must be >= 0 env steps, got {at!r}")
+  return Schedule(_f(start), _f(end), _f(at), _f(at), kind="step")
+
+
+def linear_schedule(start, end, t0, t1) -> Schedule:
+  """``start`` until t0, linear to ``end`` at t1, then ``end``."""
+  if not float(t1) >= float(t0) >= 0:
+    raise ValueError(f"linear_schedule: need 0 <= t0 <= t1 env steps, got t0={t0!r}, t1={t1!r}")
+  return Schedule(_f(start), _f(end), _f(t0), _f(t1), kind="linear")
+
+
+def apply(params, curriculum: dict[str, Schedule] | None, env_steps):
+  """``params`` with each scheduled factor set to its value at ``env_steps`` (a traced int)."""
+  if not curriculum:
+    return params
+  names = {f.name for f in dataclasses.fields(params)}
+  unknown = set(curriculum) - names
+  if unknown:
+    raise ValueError(f"curriculum for unknown factor(s) {sorted(unknown)}; known: {sorted(names)}")
+  return params.replace(**{k: s(env_steps).astype(jnp.float32) for k, s in curriculum.items()})
