@@ -32,3 +32,14 @@ def link_damping_xfrc(cvel, subtree_com_root, xipos, ximat, mass, inertia,
   torque_local = -inertia * w_local * (k + k * wnorm)
   torque = jnp.einsum("bij,bj->bi", ximat, torque_local)
   return jnp.concatenate([force, torque], axis=-1)
+
+
+def pd_target(action, lo, hi):
+  """The PD target angle: the actor's [-1, 1] output mapped linearly onto the joint's range."""
+  return lo + 0.5 * (jnp.clip(action, -1.0, 1.0) + 1.0) * (hi - lo)
+
+
+def pd_torque_fraction(target, q, qdot, kp, kd, torque_scale):
+  """PD torque as a fraction of each joint's torque limit: kp (target - q) - kd qdot, clipped
+  to +-torque_scale (the scaled limit). Multiply by the limit (the motor gear) for N m."""
+  return jnp.clip(kp * (target - q) - kd * qdot, -torque_scale, torque_scale)

@@ -250,6 +250,36 @@ class LocomotionEnv(brax_base.Env):
     d, _ = jax.lax.scan(substep, d, None, length=self.config.substeps)
     return d
 
+  def _pd_physics(self, params: EnvParams, d, action):
+    """PD control: ``substeps`` mjx.steps, the torque recomputed at every substep from that
+    substep's q and qdot. Returns (data as the last mjx.step leaves it, electricity cost,
+    joints-at-limit cost), the costs averaged over the substeps with the torque fraction tau/L
+    in place of the action: the same scale as torque control, where the action is tau/L."""
+    m = self.model
+    target = control.pd_target(action, m.act_lo, m.act_hi)
+    mass, inertia = jnp.asarray(m.body_mass), jnp.asarray(m.body_inertia)
+    odd = np.flatnonzero(np.abs(m.act_axis_norm - 1.0) > 1e-9)
+    odd_q, odd_v, odd_k = m.act_qpos[odd], m.act_dof[odd], 1.0 - 1.0 / m.act_axis_norm[odd]
+
+    def substep(d, _):
+      q, qdot = d.qpos[m.act_qpos], d.qvel[m.act_dof] / m.act_axis_norm
+      frac = control.pd_torque_fraction(target, q, qdot, params.pd_kp, params.pd_kd,
+                                        params.torque_scale)
+      _, pos_scaled, speed = observation.joint_features(q, qdot, m.act_lo, m.act_hi)
+      costs = jnp.stack([reward.electricity(frac, speed, self.spec.cost_scale),
+                         reward.joints_at_limit(pos_scaled)])
+      xfrc = control.link_damping_xfrc(d.cvel, d.subtree_com[m.body_root], d.xipos, d.ximat,
+                                       mass, inertia)
+      d = d.replace(ctrl=frac / m.act_axis_norm, xfrc_applied=xfrc)
+      d = mjx.step(m.mx, d)
+      if odd.size:
+        d = d.replace(qpos=d.qpos.at[odd_q].add(-m.dt * d.qvel[odd_v] * odd_k))
+      return d, costs
+
+    d, costs = jax.lax.scan(substep, d, None, length=self.config.substeps)
+    costs = jnp.mean(costs, axis=0)
+    return d, costs[0], costs[1]
+
   # ---- the pure core ----
   def reset_state(self, params: EnvParams, key: jax.Array) -> EnvState:
     """A fresh episode: actuated joints ~ U(-init_noise, init_noise), or U(kappa lo, kappa hi)
@@ -306,7 +336,11 @@ class LocomotionEnv(brax_base.Env):
     """One env step (``substeps`` physics steps) of a checked float32 action."""
     finite = jnp.all(jnp.isfinite(action))
     a = jnp.where(finite, action, 0.0)
-    d_lag = self._physics(params, state.data, a)
+    pd = self.config.control == "pd"
+    if pd:
+      d_lag, pd_elec, pd_limit = self._pd_physics(params, state.data, a)
+    else:
+      d_lag = self._physics(params, state.data, a)
     d = self._refresh(d_lag)
     readings = self._kinematic_readings(d, d_lag)
     torso_xyz, rpy, _, body_xy, _, pos_scaled, speed = readings
@@ -317,8 +351,8 @@ class LocomotionEnv(brax_base.Env):
     terms = {
         "alive": jnp.where(alive_ok, params.survival_bonus, -1.0),
         "progress": reward.progress(state.body_xy, body_xy, self.control_dt),
-        "electricity": reward.electricity(a, speed, self.spec.cost_scale),
-        "joints_at_limit": reward.joints_at_limit(pos_scaled),
+        "electricity": pd_elec if pd else reward.electricity(a, speed, self.spec.cost_scale),
+        "joints_at_limit": pd_limit if pd else reward.joints_at_limit(pos_scaled),
         "feet_collision": jnp.zeros(()),
     }
     r = sum(terms.values())

@@ -17,8 +17,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-# "pd" (PD targets, the study's factor 6) is not implemented yet: asking for it raises.
-CONTROL_MODES = ("torque",)
+CONTROL_MODES = ("torque", "pd")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -29,7 +28,7 @@ class EnvConfig:
   episode_length: int = 1000      # the originals' gym time limit, in env steps
   contacts: bool = True           # foot contact flags in the observation
   joint_positions: bool = False   # append each actuated joint's Cartesian position - torso COM
-  control: str = "torque"         # "torque": a -> power*power_coef*clip(a)
+  control: str = "torque"         # "torque": a -> power*power_coef*clip(a); "pd": a -> target angle
   substeps: int = 4               # physics steps per env step (Bullet's frame_skip)
   action_repeat: int = 1          # env steps each action is held for (one agent step)
 
@@ -56,12 +55,19 @@ class EnvParams:
   kappa:          initial-state factor in [0, 1]; 0 = the original U(-init_noise, init_noise),
                   otherwise each actuated joint ~ U(kappa*lo, kappa*hi) of its range.
   survival_bonus: the alive reward's positive value (1, or 2 for Humanoid, in the originals).
+  pd_kp, pd_kd:   PD gains (control="pd") relative to each joint's torque limit L:
+                  tau = clip(L (pd_kp (target - q) - pd_kd qdot), -L', L'), L' = torque_scale L.
+                  Defaults 5 /rad and 0.5 s/rad: the torque saturates at 0.2 rad of error (a
+                  tenth of a typical 2 rad range), and kd / kp = 0.1 s damps a joint over about
+                  6 control steps, so targets are reached within a few steps without ringing.
   """
 
   torque_scale: jax.Array = 1.0
   init_noise: jax.Array = 0.1
   kappa: jax.Array = 0.0
   survival_bonus: jax.Array = 1.0
+  pd_kp: jax.Array = 5.0
+  pd_kd: jax.Array = 0.5
 
 
 PARAM_RANGES = {
@@ -69,6 +75,8 @@ PARAM_RANGES = {
     "init_noise": (0.0, math.inf, "a finite number >= 0"),
     "kappa": (0.0, 1.0, "a number in [0, 1]"),
     "survival_bonus": (-math.inf, math.inf, "a finite number"),
+    "pd_kp": (0.0, math.inf, "a finite number >= 0"),
+    "pd_kd": (0.0, math.inf, "a finite number >= 0"),
 }
 
 

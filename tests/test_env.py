@@ -257,7 +257,7 @@ def test_state_features_contacts_off_and_joint_positions():
   s0 = jax.jit(base.reset_state)(base.default_params, jax.random.PRNGKey(12))
   np.testing.assert_allclose(np.asarray(s.obs)[:20], np.asarray(s0.obs)[:20], atol=1e-6)
   with pytest.raises(ValueError, match="control must be one of"):
-    E.make("hopper", control="pd")
+    E.make("hopper", control="position")
 
 
 def test_action_repeat_holds_the_action_and_sums_rewards():
@@ -278,3 +278,28 @@ def test_action_repeat_holds_the_action_and_sums_rewards():
   np.testing.assert_array_equal(np.asarray(s3.t), 3)
   with pytest.raises(ValueError, match="action_repeat must be an int >= 1, got 0"):
     E.make("hopper", action_repeat=0)
+
+
+def test_pd_torques_follow_the_formula_and_the_clip():
+  """control='pd', one substep: the motor torque is L clip(kp (target - q) - kd qdot, -1, 1),
+  target = lo + (a + 1)/2 (hi - lo), recomputed from the state (float64 hand computation)."""
+  env = E.make("hopper", control="pd", substeps=1, pd_kp=5.0, pd_kd=0.5)
+  p = env.default_params
+  s = env.reset_state(p, jax.random.PRNGKey(15))
+  m = env.model
+  qvel = s.data.qvel.at[m.act_dof].set(jnp.array([2.0, -1.0, 0.5]))
+  s = s.replace(data=s.data.replace(qvel=qvel))
+  a = np.array([0.9, -0.95, 0.0])
+  s1 = jax.jit(env.step_state)(p, s, jnp.asarray(a, jnp.float32))
+  q0 = np.asarray(s.data.qpos, np.float64)[m.act_qpos]
+  qd0 = np.asarray(qvel, np.float64)[m.act_dof]
+  lo, hi = m.act_lo.astype(np.float64), m.act_hi.astype(np.float64)
+  target = lo + (a + 1) / 2 * (hi - lo)
+  frac = np.clip(5.0 * (target - q0) - 0.5 * qd0, -1, 1)
+  assert np.any(np.abs(frac) == 1) and np.any(np.abs(frac) < 1), "exercise both the clip and not"
+  np.testing.assert_allclose(np.asarray(s1.data.actuator_force), frac, rtol=1e-5, atol=1e-6)
+  np.testing.assert_allclose(np.asarray(s1.data.qfrc_actuator)[m.act_dof], 75.0 * frac, rtol=1e-5,
+                             atol=1e-3)   # N m: the gear is the torque limit
+  # the electricity cost uses the torque fraction in place of the action
+  want = -2.0 * np.mean(np.abs(frac * 0.1 * qd0)) - 0.1 * np.mean(frac ** 2)
+  assert float(s1.info["electricity"]) == pytest.approx(want, rel=1e-4, abs=1e-6)
