@@ -147,6 +147,7 @@ class LocomotionEnv(brax_base.Env):
   def observation_size(self) -> int:
     n = 8 + 2 * self.spec.action_size
     n += 3 * self.spec.action_size if self.config.joint_positions else 0
+    n += 2 if self.config.phase else 0
     return n + (len(self.spec.feet) if self.config.contacts else 0)
 
   @property
@@ -208,14 +209,19 @@ class LocomotionEnv(brax_base.Env):
     link frame, read one substep late like every link) minus the torso COM."""
     return (d_lag.xanchor[self.model.act_jnt] - torso_xyz).reshape(-1)
 
-  def _observe(self, readings, initial_z, feet_contact, d_lag=None):
-    """The observation: the originals' calc_state, contacts optional, joint positions appended
-    when config.joint_positions (from ``d_lag``, the data the last substep left)."""
+  def _observe(self, readings, initial_z, feet_contact, d_lag=None, t=None, params=None):
+    """The observation: the originals' calc_state, contacts optional, then joint positions
+    (config.joint_positions, from ``d_lag``, the data the last substep left) and the phase
+    (config.phase, of env step ``t``) appended, the phase last (the agent's extra inputs)."""
     torso_xyz, rpy, vel, body_xy, joints = readings[:5]
     more = observation.base_features(torso_xyz[2], initial_z, body_xy, rpy, vel)
-    extra = self._joint_xyz(d_lag, torso_xyz) if self.config.joint_positions else None
+    extra = []
+    if self.config.joint_positions:
+      extra.append(self._joint_xyz(d_lag, torso_xyz))
+    if self.config.phase:
+      extra.append(observation.phase_features(t, self.control_dt, params.phase_period))
     return observation.assemble(more, joints, feet_contact if self.config.contacts else None,
-                                extra)
+                                jnp.concatenate(extra) if extra else None)
 
   def _refresh(self, d):
     """Positions, com frames and velocities for the current qpos/qvel (no collision, no solve)."""
@@ -300,7 +306,9 @@ class LocomotionEnv(brax_base.Env):
     zero = jnp.zeros((), jnp.float32)
     info = {k: zero for k in reward.TERMS}
     info["nonfinite_action"] = zero
-    return EnvState(data=d, obs=self._observe(readings, initial_z, feet, d), reward=zero,
+    t0 = jnp.zeros((), jnp.int32)
+    return EnvState(data=d, obs=self._observe(readings, initial_z, feet, d, t0, params),
+                    reward=zero,
                     terminated=zero, truncated=zero, t=jnp.zeros((), jnp.int32),
                     initial_z=initial_z, body_xy=readings[3], feet_contact=feet, key=key,
                     info=info)
@@ -344,7 +352,7 @@ class LocomotionEnv(brax_base.Env):
     d = self._refresh(d_lag)
     readings = self._kinematic_readings(d, d_lag)
     torso_xyz, rpy, _, body_xy, _, pos_scaled, speed = readings
-    obs = self._observe(readings, state.initial_z, state.feet_contact, d_lag)
+    obs = self._observe(readings, state.initial_z, state.feet_contact, d_lag, state.t + 1, params)
 
     z = obs[0] + state.initial_z
     alive_ok = reward.is_alive(self.spec, z, rpy[1], state.feet_contact)
@@ -408,8 +416,8 @@ _PARAM_FIELDS = {f.name for f in dataclasses.fields(EnvParams)}
 def make(robot: str, **factors) -> LocomotionEnv:
   """The env of ``robot`` (hopper, walker2d, halfcheetah, ant, humanoid) with factor values.
 
-  Static options (EnvConfig): episode_length, contacts, joint_positions, control, substeps,
-  action_repeat.
+  Static options (EnvConfig): episode_length, contacts, joint_positions, phase, control,
+  substeps, action_repeat.
   Traced options (EnvParams): torque_scale, init_noise, kappa, survival_bonus (default: the
   robot's own alive value, 2 for Humanoid, else 1). Unknown names raise a ValueError.
   """

@@ -28,6 +28,7 @@ class EnvConfig:
   episode_length: int = 1000      # the originals' gym time limit, in env steps
   contacts: bool = True           # foot contact flags in the observation
   joint_positions: bool = False   # append each actuated joint's Cartesian position - torso COM
+  phase: bool = False             # append (sin, cos) of 2 pi t / phase_period (last entries)
   control: str = "torque"         # "torque": a -> power*power_coef*clip(a); "pd": a -> target angle
   substeps: int = 4               # physics steps per env step (Bullet's frame_skip)
   action_repeat: int = 1          # env steps each action is held for (one agent step)
@@ -35,7 +36,7 @@ class EnvConfig:
   def __post_init__(self):
     if not isinstance(self.episode_length, int) or self.episode_length < 1:
       raise ValueError(f"episode_length must be an int >= 1, got {self.episode_length!r}")
-    for flag in ("contacts", "joint_positions"):
+    for flag in ("contacts", "joint_positions", "phase"):
       if not isinstance(getattr(self, flag), bool):
         raise ValueError(f"{flag} must be True or False, got {getattr(self, flag)!r}")
     if self.control not in CONTROL_MODES:
@@ -60,6 +61,9 @@ class EnvParams:
                   Defaults 5 /rad and 0.5 s/rad: the torque saturates at 0.2 rad of error (a
                   tenth of a typical 2 rad range), and kd / kp = 0.1 s damps a joint over about
                   6 control steps, so targets are reached within a few steps without ringing.
+  phase_period:   T (seconds) of the phase variable phi = 2 pi t / T (config.phase), t the
+                  episode time; estimate T from a trained controller with
+                  ``observation.estimate_period``.
   """
 
   torque_scale: jax.Array = 1.0
@@ -68,6 +72,7 @@ class EnvParams:
   survival_bonus: jax.Array = 1.0
   pd_kp: jax.Array = 5.0
   pd_kd: jax.Array = 0.5
+  phase_period: jax.Array = 1.0
 
 
 PARAM_RANGES = {
@@ -77,6 +82,7 @@ PARAM_RANGES = {
     "survival_bonus": (-math.inf, math.inf, "a finite number"),
     "pd_kp": (0.0, math.inf, "a finite number >= 0"),
     "pd_kd": (0.0, math.inf, "a finite number >= 0"),
+    "phase_period": (0.0, math.inf, "a finite number > 0 (seconds)"),
 }
 
 
@@ -96,7 +102,7 @@ def make_params(**values) -> EnvParams:
       lo, hi, what = PARAM_RANGES[name]
       a = jax.device_get(arr)
       ok = bool(jnp.all(jnp.isfinite(a))) and bool(jnp.all(a >= lo)) and bool(jnp.all(a <= hi))
-      if name == "torque_scale":
+      if name in ("torque_scale", "phase_period"):
         ok = ok and bool(jnp.all(a > 0))
       if not ok:
         raise ValueError(f"{name} must be {what}, got {v!r}")

@@ -7,6 +7,7 @@ PyBullet reports a link's pose as its centre of mass and inertial-frame orientat
 from __future__ import annotations
 
 import jax.numpy as jnp
+import numpy as np
 
 WALK_TARGET = (1000.0, 0.0)   # walk_target_x, walk_target_y of WalkerBase
 OBS_CLIP = 5.0
@@ -56,3 +57,42 @@ def assemble(more, joints, feet_contact, extra=None):
   originals do."""
   parts = [more, joints] + [x for x in (feet_contact, extra) if x is not None]
   return jnp.clip(jnp.concatenate(parts), -OBS_CLIP, OBS_CLIP)
+
+
+def phase_features(t, control_dt, period):
+  """[sin phi, cos phi], phi = 2 pi (t control_dt) / period: the study's phase variable."""
+  phi = 2.0 * jnp.pi * (t.astype(jnp.float32) * control_dt) / period
+  return jnp.stack([jnp.sin(phi), jnp.cos(phi)])
+
+
+def estimate_period(signal, dt: float) -> float:
+  """The gait period T (seconds) of a trained controller, from a trace of one of its signals
+  (e.g. a hip angle over a deterministic test episode, sampled every ``dt`` seconds).
+
+  Method: remove the mean, take the autocorrelation, and return the lag of the highest point of
+  its first positive lobe after the first zero crossing (the first full repeat of the gait),
+  refined to sub-sample precision by a parabola through that peak and its neighbours. Raises
+  if no repeat is found.
+  """
+  x = np.asarray(signal, np.float64)
+  x = x - x.mean()
+  n = len(x)
+  if n < 8 or not np.any(x):
+    raise ValueError(f"estimate_period needs a varying signal of at least 8 samples, got {n}")
+  ac = np.correlate(x, x, mode="full")[n - 1:] / np.arange(n, 0, -1)
+  below = np.flatnonzero(ac < 0)
+  if below.size == 0:
+    raise ValueError("estimate_period: the autocorrelation never crosses zero (no periodicity)")
+  start = below[0]
+  above = np.flatnonzero(ac[start:] >= 0)
+  if above.size == 0:
+    raise ValueError("estimate_period: the autocorrelation never rises again (no repeat)")
+  up = start + above[0]
+  down = np.flatnonzero(ac[up:] < 0)
+  stop = up + (down[0] if down.size else len(ac) - up)
+  k = up + int(np.argmax(ac[up:stop]))
+  if 0 < k < n - 1:
+    a, b, c = ac[k - 1], ac[k], ac[k + 1]
+    den = a - 2 * b + c
+    k = k + (0.5 * (a - c) / den if den != 0 else 0.0)
+  return float(k * dt)
