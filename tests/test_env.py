@@ -109,6 +109,11 @@ def test_jit_vmap_over_params_and_keys():
   dq = np.asarray(s1.data.qvel)[:, env.model.act_dof]
   # identical states, torque scaled 0.5 / 1 / 2: the joint speed changes differ
   assert not np.allclose(dq[0], dq[1]) and not np.allclose(dq[1], dq[2])
+  # torque scale 2 doubles the applied torque (and 0.5 halves it): the motors' joint forces
+  tau = np.asarray(s1.data.qfrc_actuator)[:, env.model.act_dof]
+  np.testing.assert_allclose(tau[1], 75.0 * np.ones(3), rtol=1e-6)
+  np.testing.assert_allclose(tau[2], 2 * tau[1], rtol=1e-6)
+  np.testing.assert_allclose(tau[0], 0.5 * tau[1], rtol=1e-6)
   # slots with equal inputs give equal outputs: nothing leaks across the batch
   np.testing.assert_array_equal(np.asarray(s1.obs)[1], np.asarray(s1.obs)[3])
 
@@ -159,10 +164,11 @@ def test_halfcheetah_knee_contact_pays_minus_one_but_never_terminates():
 def test_survival_bonus_and_humanoid_default():
   assert float(E.make("humanoid").default_params.survival_bonus) == 2.0
   env, reset, step, _ = compiled("hopper")
-  params = batch_params(env, B).replace(survival_bonus=jnp.full((B,), 5.0))
+  params = batch_params(env, B).replace(survival_bonus=jnp.array([5.0, 0.0, 1.0, 5.0]))
   s = reset(params, jax.random.split(jax.random.PRNGKey(8), B))
   s1 = step(params, s, jnp.zeros((B, 3)))
-  assert float(s1.info["alive"][0]) == 5.0
+  # bonus 5 pays 5 per alive step; a test env without the bonus (0) pays 0
+  np.testing.assert_array_equal(np.asarray(s1.info["alive"]), [5.0, 0.0, 1.0, 5.0])
 
 
 def test_time_limit_truncates_and_autoreset_keeps_true_next_obs():
