@@ -58,3 +58,21 @@ def test_phase_inputs_reach_every_layer_of_actor_and_critics():
   a0 = nets.actor(only_last_phase(actor), jnp.concatenate([jnp.ones(5), jnp.array([0.0, 1.0])]))
   a1 = nets.actor(only_last_phase(actor), jnp.concatenate([jnp.ones(5), jnp.array([1.0, 0.0])]))
   assert not np.allclose(np.asarray(a0), np.asarray(a1))
+
+
+def test_frozen_representation_is_the_trained_actor_minus_its_output_layer():
+  nets = td3_lib.Networks(obs_size=6, action_size=2, hidden_sizes=(8, 4))
+  actor, _ = nets.init(jax.random.PRNGKey(1))
+  phi = td3_lib.frozen_representation(nets, actor)
+  x = jax.random.normal(jax.random.PRNGKey(2), (3, 6))
+  p = actor["params"]
+  want = np.maximum(np.maximum(np.asarray(x) @ p["Dense_0"]["kernel"] + p["Dense_0"]["bias"], 0)
+                    @ p["Dense_1"]["kernel"] + p["Dense_1"]["bias"], 0)
+  np.testing.assert_allclose(np.asarray(phi(x)), want, rtol=1e-5, atol=1e-6)
+  # a new agent on top: its first layer reads the 4 features; no gradient reaches the trained actor
+  new = td3_lib.Networks(obs_size=6, action_size=2, hidden_sizes=(16,), representation=phi)
+  a2, _ = new.init(jax.random.PRNGKey(3))
+  assert a2["params"]["Dense_0"]["kernel"].shape == (4, 16)
+  g = jax.grad(lambda w: jnp.sum(td3_lib.frozen_representation(
+      nets, {"params": {**p, "Dense_0": {**p["Dense_0"], "kernel": w}}})(x)))(p["Dense_0"]["kernel"])
+  assert not np.any(np.asarray(g))
