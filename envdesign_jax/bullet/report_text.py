@@ -29,7 +29,7 @@ How each check is made:
    (penetrating > 2 mm) the floor.
    "port + Bullet link lag" rows feed the port's pure observation/reward functions
    (`observation.*`, `reward.*`) with the link poses the originals actually read (see note A): they
-   show what the port gives once note A is fixed.
+   are an independent recomputation of the lag (note A) from the pure functions.
 3. **Reward / done**: the same runs give the port's five reward terms and terminated flag, compared
    with the original's `env.rewards` and `done` (1e-4, done exactly).
 4. **Initial states**: 1000 resets of the original (`env.reset`, seed 0) and 1000 of the port
@@ -54,25 +54,21 @@ How each check is made:
 NOTES = """
 ## Notes: differences found, their size, and whose they are
 
-**A. The originals read link poses one physics substep late (port's to reproduce).**
+**A. The originals read link poses one physics substep late (reproduced by the port).**
 PyBullet's `getLinkState` without `computeForwardKinematics` returns the link world transforms
 cached at the START of the last substep, i.e. forward kinematics of
 (q - h qd, base_pos - h v, exp(-h w) base_orn), h = 0.004125 s; `getJointState`,
 `getBasePositionAndOrientation` and `getBaseVelocity` are current, and with `computeLinkVelocity`
 the link velocity is the current one rotated by R_lagged R_current^T. Verified to 6e-16 on all
-five robots (lagged forward kinematics against the cached transforms after `env.step`), and the
-"+ Bullet link lag" rows reproduce every observation term to float32 round-off. The originals read
-that way: the torso pose and velocity of Hopper, Walker2D and HalfCheetah (torso is a link) — z,
-roll, pitch, 0.3 v — and every part of `body_xyz` except a floating base (all robots), hence
-progress, and through z and pitch the alive bonus and done. Size with the port as is: see the
-"port as is" rows (up to 0.02 m in z, 0.1 rad in pitch, 0.45 m/s in v, wrong alive/done on the
-steps near the thresholds). The port reads everything at the final configuration (`_refresh`
-before `_kinematic_readings`). Fix: read torso pose and part sites from the data the last `mjx.step`
-returns BEFORE refreshing (MJX computes `xipos`/`ximat`/`site_xpos` at the start of the step, which
-is exactly Bullet's lagged configuration), except the floating torso (Ant, Humanoid) and its own
-part site, which are current; take the torso velocity from the refreshed data and rotate it by
-ximat_lag @ ximat_cur.T (planar robots only). Contacts (`_feet_contact`) already come from the last
-substep's collision, as in Bullet.
+five robots (lagged forward kinematics against the cached transforms after `env.step`). This
+touches the torso pose and velocity of Hopper, Walker2D and HalfCheetah (torso is a link) and
+every part of `body_xyz` except a floating base, hence progress, alive and done. Before the fix
+the port was off by up to 0.02 m in z, 0.1 rad in pitch, 0.45 m/s in v, with wrong alive/done near
+the thresholds. The port now reads torso pose and part sites from the data the last `mjx.step`
+leaves (MJX computes poses at the start of the step: Bullet's lagged configuration), the floating
+torso (Ant, Humanoid) current, and rotates the planar torso velocity by R_lag R_cur^T
+(`env._kinematic_readings`): the "port as is" rows now agree to float32 round-off, as the
+"+ Bullet link lag" rows (an independent recomputation from the pure functions) do.
 
 **B. Progress sign (port's fault, fixed).** `reward.progress` returned (d_new - d_old)/dt, the
 negative of the originals' potential difference (error 2 |progress|, up to 14.7 on Hopper). It is
@@ -95,16 +91,15 @@ rows, ten steps by the "10-step" rows; resting heights and fall times are in the
 Random-policy returns agree within 4 % (Hopper, Walker2D); HalfCheetah's Bullet return is
 -1262 vs the port's -394 per 1000 steps, most likely (not yet isolated) note C: Bullet flags
 shin/thigh contacts at up to ~1 cm separation, and each such flag makes the alive term -1 instead
-of +1. Ant episodes end earlier in Bullet (844 vs 990 steps). Check-6 rows and PARITY.md as a whole
-predate the fixes of notes A and F; rerun `python -m envdesign_jax.parity --all --out PARITY.md`
-(about 27 min on 2 CPU cores) after them.
+of +1. Ant episodes end earlier in Bullet (844 vs 990 steps). This report was generated after the fixes of notes A
+and F (`python -m envdesign_jax.parity --all --out PARITY.md`, about 30 min on 2 CPU cores).
 
-**E. Free flight.** Hopper, Walker2D, HalfCheetah: velocity changes agree to <= 0.15 %
-(the "velocity change" rows): masses, inertias, anchors, torque mapping and Bullet's link damping
-are reproduced; the absolute rows are float32 round-off on speeds of several rad/s. Ant and
-Humanoid fail because of note F.
+**E. Free flight.** All five robots: velocity changes over one control step agree to <= 0.2 %
+(the "velocity change" rows): masses, inertias, anchors, torque mapping, Bullet's link damping and
+(Ant, Humanoid) Bullet's unnormalised joint axes (note F) are reproduced; the absolute rows are
+float32 round-off on speeds of several rad/s.
 
-**F. Joints with a non-unit MJCF axis move "too slowly" in Bullet (port's to reproduce).**
+**F. Joints with a non-unit MJCF axis move "too slowly" in Bullet (reproduced by the port).**
 Ant: ankle_1..4, axis (±1, 1, 0), |u| = 1.414; Humanoid: right/left_shoulder1 (2, ±1, 1),
 |u| = 2.449, shoulder2 and elbow (0, ∓1, 1) etc., |u| = 1.414. Bullet's `setupRevolute` stores the
 axis unnormalized, so its dynamics (motion subspace, mass matrix, torque, link velocities from
@@ -117,6 +112,7 @@ after one step. With v = |u| qd (MuJoCo's physical joint speed) the Bullet equat
 MuJoCo's with (i) motor gear divided by |u| on those joints, (ii) the joint position advanced by
 h v / |u| instead of h v each substep (a correction of qpos after each `mjx.step`), (iii) the
 observed joint speed, electricity cost and the bridge's speed conversion using qd = v / |u|
-(joint positions are the same angle in both). The observation and reward checks are unaffected
-(they compare q and qd directly).
+(joint positions are the same angle in both). The port does exactly this (`env._physics`, the
+`axis_norm:*` numerics in assets/ant.xml and humanoid.xml); before it, the free-flight error was
+80 % (Ant) and 100 % (Humanoid).
 """
