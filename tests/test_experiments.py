@@ -1,0 +1,28 @@
+"""The cross-evaluation experiment end to end, on the fast point-mass probe env."""
+import importlib.util
+import os
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def _load():
+  spec = importlib.util.spec_from_file_location(
+      "cross_evaluation", os.path.join(HERE, "..", "experiments", "cross_evaluation.py"))
+  mod = importlib.util.module_from_spec(spec)
+  spec.loader.exec_module(mod)
+  return mod
+
+
+def test_cross_evaluation_table(tmp_path):
+  from envdesign_jax.agents.td3 import TD3Config
+  ce = _load()
+  cfg = TD3Config(total_steps=800, start_steps=200, eval_every=200, eval_episodes=2,
+                  hidden_sizes=(16, 16))
+  df, md = ce.run("probe:point_mass", "action_scale", [1.0, 0.5], [1.0, 0.25], [0, 1], cfg,
+                  str(tmp_path / "ce"), n_episodes=2, log=None)
+  assert len(df) == 2 * 2 * 2                       # train values x seeds x test values
+  assert set(df.train_value) == {1.0, 0.5} and set(df.test_value) == {1.0, 0.25}
+  assert np.all(np.isfinite(df.test_return))
+  assert "| 0.5 |" in md and (tmp_path / "ce" / "cross_eval.md").exists()
