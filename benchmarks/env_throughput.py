@@ -10,7 +10,8 @@ Each figure is the median over --repeats timed calls of a compiled scan of --ste
 from __future__ import annotations
 
 import argparse
-import platform
+import os
+import sys
 import statistics
 import time
 
@@ -20,22 +21,8 @@ import numpy as np
 
 import envdesign_jax as E
 
-
-def device_name() -> str:
-  d = jax.devices()[0]
-  if d.platform == "cpu":
-    cpu = platform.processor() or "cpu"
-    try:
-      with open("/proc/cpuinfo") as f:
-        for line in f:
-          if line.startswith("model name"):
-            cpu = line.split(":", 1)[1].strip()
-            break
-    except OSError:
-      pass
-    import os
-    return f"CPU: {cpu} ({os.cpu_count()} cores)"
-  return f"GPU: {d.device_kind}"
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from machine import machine_name  # noqa: E402
 
 
 def mjx_steps_per_second(robot: str, batch: int, steps: int, repeats: int):
@@ -90,7 +77,7 @@ def main():
   robots = args.robots.split(",")
   batches = [int(b) for b in args.batches.split(",")]
   on_cpu = jax.devices()[0].platform == "cpu"
-  dev = device_name()
+  dev = machine_name()
   lines = [f"### env_throughput on {dev}", "",
            f"jax {jax.__version__}; {args.steps} env steps per timed scan; median of {args.repeats}; "
            "steps/s = env (control) steps per second summed over the batch, 4 substeps each.", "",

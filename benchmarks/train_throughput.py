@@ -20,29 +20,13 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import statistics
 import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-
-def machine_name() -> str:
-  import jax
-  d = jax.devices()[0]
-  if d.platform == "cpu":
-    model = platform.processor() or "cpu"
-    try:
-      with open("/proc/cpuinfo") as f:
-        for line in f:
-          if line.startswith("model name"):
-            model = line.split(":", 1)[1].strip()
-            break
-    except OSError:
-      pass
-    return f"CPU {model} ({os.cpu_count()} cores)"
-  return f"{d.platform.upper()} {d.device_kind} (x{jax.device_count()})"
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from machine import machine_name  # noqa: E402
 
 
 def _median_time(fn, repeats: int) -> float:
