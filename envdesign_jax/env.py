@@ -240,21 +240,28 @@ class LocomotionEnv(brax_base.Env):
     """
     m = self.model
     ctrl = control.torque_ctrl(action, params.torque_scale) / m.act_axis_norm
+    d, _ = self._substeps(d, lambda d: (ctrl, None))
+    return d
+
+  def _substeps(self, d, ctrl_fn):
+    """``substeps`` mjx.steps; ``ctrl_fn(d) -> (ctrl, out)`` sets each substep's motors. Each
+    substep also applies Bullet's link damping and the axis-norm correction. Returns (data as
+    the last mjx.step leaves it, the stacked outs)."""
+    m = self.model
     mass, inertia = jnp.asarray(m.body_mass), jnp.asarray(m.body_inertia)
     odd = np.flatnonzero(np.abs(m.act_axis_norm - 1.0) > 1e-9)
     odd_q, odd_v, odd_k = m.act_qpos[odd], m.act_dof[odd], 1.0 - 1.0 / m.act_axis_norm[odd]
 
     def substep(d, _):
+      ctrl, out = ctrl_fn(d)
       xfrc = control.link_damping_xfrc(d.cvel, d.subtree_com[m.body_root], d.xipos, d.ximat,
                                        mass, inertia)
-      d = d.replace(ctrl=ctrl, xfrc_applied=xfrc)
-      d = mjx.step(m.mx, d)
+      d = mjx.step(m.mx, d.replace(ctrl=ctrl, xfrc_applied=xfrc))
       if odd.size:
         d = d.replace(qpos=d.qpos.at[odd_q].add(-m.dt * d.qvel[odd_v] * odd_k))
-      return d, None
+      return d, out
 
-    d, _ = jax.lax.scan(substep, d, None, length=self.config.substeps)
-    return d
+    return jax.lax.scan(substep, d, None, length=self.config.substeps)
 
   def _pd_physics(self, params: EnvParams, d, action):
     """PD control: ``substeps`` mjx.steps, the torque recomputed at every substep from that
@@ -263,26 +270,17 @@ class LocomotionEnv(brax_base.Env):
     in place of the action: the same scale as torque control, where the action is tau/L."""
     m = self.model
     target = control.pd_target(action, m.act_lo, m.act_hi)
-    mass, inertia = jnp.asarray(m.body_mass), jnp.asarray(m.body_inertia)
-    odd = np.flatnonzero(np.abs(m.act_axis_norm - 1.0) > 1e-9)
-    odd_q, odd_v, odd_k = m.act_qpos[odd], m.act_dof[odd], 1.0 - 1.0 / m.act_axis_norm[odd]
 
-    def substep(d, _):
+    def ctrl_fn(d):
       q, qdot = d.qpos[m.act_qpos], d.qvel[m.act_dof] / m.act_axis_norm
       frac = control.pd_torque_fraction(target, q, qdot, params.pd_kp, params.pd_kd,
                                         params.torque_scale)
       _, pos_scaled, speed = observation.joint_features(q, qdot, m.act_lo, m.act_hi)
       costs = jnp.stack([reward.electricity(frac, speed, self.spec.cost_scale),
                          reward.joints_at_limit(pos_scaled)])
-      xfrc = control.link_damping_xfrc(d.cvel, d.subtree_com[m.body_root], d.xipos, d.ximat,
-                                       mass, inertia)
-      d = d.replace(ctrl=frac / m.act_axis_norm, xfrc_applied=xfrc)
-      d = mjx.step(m.mx, d)
-      if odd.size:
-        d = d.replace(qpos=d.qpos.at[odd_q].add(-m.dt * d.qvel[odd_v] * odd_k))
-      return d, costs
+      return frac / m.act_axis_norm, costs
 
-    d, costs = jax.lax.scan(substep, d, None, length=self.config.substeps)
+    d, costs = self._substeps(d, ctrl_fn)
     costs = jnp.mean(costs, axis=0)
     return d, costs[0], costs[1]
 
