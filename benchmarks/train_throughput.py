@@ -118,6 +118,7 @@ def main(argv=None) -> int:
   p.add_argument("--buffer-size", type=int, default=100_000, help="replay capacity (100000)")
   p.add_argument("--eval-episodes", type=int, default=10, help="test episodes per seed (10)")
   p.add_argument("--out", default=None, help="also write the markdown table to this file")
+  p.add_argument("--json", default=None, help="also write the raw timings (seconds) as JSON")
   p.add_argument("--jax-cache", default=os.path.join(os.path.expanduser("~"), ".cache",
                                                      "envdesign_jax", "xla"),
                  help="persistent XLA compilation cache ('' to disable)")
@@ -140,6 +141,10 @@ def main(argv=None) -> int:
     for n in seeds:
       results.append(bench_robot(robot.strip(), n, steps, a.repeats, hidden, a.buffer_size,
                                  a.eval_episodes, log))
+      if a.json:                                   # row by row: a cut-off run keeps its rows
+        import json
+        with open(a.json, "w") as f:
+          json.dump({"xla_flags": os.environ.get("XLA_FLAGS", ""), "results": results}, f)
 
   machine = machine_name()
   lines = [
@@ -174,6 +179,11 @@ def main(argv=None) -> int:
     ]
   text = "\n".join(lines) + "\n"
   print(text)
+  if a.json:
+    import json
+    with open(a.json, "w") as f:
+      json.dump({"machine": machine, "xla_flags": os.environ.get("XLA_FLAGS", ""),
+                 "results": results}, f, indent=1)
   if a.out:
     with open(a.out, "w") as f:
       f.write(text)

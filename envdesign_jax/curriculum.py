@@ -65,3 +65,34 @@ def apply(params, curriculum: dict[str, Schedule] | None, env_steps):
   if unknown:
     raise ValueError(f"curriculum for unknown factor(s) {sorted(unknown)}; known: {sorted(names)}")
   return params.replace(**{k: s(env_steps).astype(jnp.float32) for k, s in curriculum.items()})
+
+
+def parse(spec: str) -> Schedule:
+  """A schedule from its text form, as the command line takes it:
+
+      step:START:END:AT            START before env step AT, END from AT on
+      linear:START:END:T0:T1       START until T0, straight to END at T1, then END
+  """
+  parts = str(spec).split(":")
+  kind, nums = parts[0], parts[1:]
+  want = {"step": 3, "linear": 4}
+  if kind not in want:
+    raise ValueError(f"schedule {spec!r}: kind must be one of {list(want)}, got {kind!r} "
+                     "(forms: step:START:END:AT, linear:START:END:T0:T1)")
+  if len(nums) != want[kind]:
+    raise ValueError(f"schedule {spec!r}: {kind} takes {want[kind]} numbers after the kind, "
+                     f"got {len(nums)} (forms: step:START:END:AT, linear:START:END:T0:T1)")
+  try:
+    vals = [float(x) for x in nums]
+  except ValueError:
+    raise ValueError(f"schedule {spec!r}: every field after the kind must be a number") from None
+  return step_schedule(*vals) if kind == "step" else linear_schedule(*vals)
+
+
+def spec(schedule: Schedule) -> str:
+  """The text form of ``schedule`` (``parse(spec(s))`` equals ``s``); concrete values only."""
+  f = lambda x: repr(float(x))
+  if schedule.kind == "step":
+    return f"step:{f(schedule.start)}:{f(schedule.end)}:{f(schedule.t1)}"
+  return (f"linear:{f(schedule.start)}:{f(schedule.end)}:{f(schedule.t0)}:"
+          f"{f(schedule.t1)}")

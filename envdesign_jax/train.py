@@ -85,6 +85,16 @@ def build_parser() -> argparse.ArgumentParser:
                       "for the test env only, or traced agent settings (infinite_bootstrap, "
                       "expl_noise, discount, tau, actor_lr, critic_lr, policy_noise, "
                       "noise_clip)")
+  g.add_argument("--curriculum", action="append", metavar="FACTOR=SCHEDULE",
+                 help="schedule a traced training factor over env steps (repeat the flag for "
+                      "several): FACTOR=step:START:END:AT (START before env step AT, then END) "
+                      "or FACTOR=linear:START:END:T0:T1 (START until T0, straight to END at "
+                      "T1); e.g. kappa=step:0.3:0:180000, torque_scale=linear:1.6:1:0:500000. "
+                      "The test env is not scheduled")
+  g.add_argument("--representation", metavar="RUN_DIR[:SEED]", default=None,
+                 help="pre-trained representation: the trained actor of that run folder (its "
+                      "first seed, or SEED), frozen and without its output layer, is the input "
+                      "of the new agent's actor and critics")
   g.add_argument("--name", default=None, help="run folder name under --runs-dir "
                  "(default: 'default' for the plain small run, else built from the options)")
   g.add_argument("--runs-dir", default="runs", help="parent folder of run folders (runs)")
@@ -193,6 +203,16 @@ def main(argv=None) -> int:
         eval_kwargs[f.name] = v
   env_kwargs.update(_pairs(a.env_option, "--env-option"))
   conditions = [_pairs([c], "--condition") for c in (a.condition or [])]
+  curriculum = {}
+  for item in a.curriculum or []:
+    if "=" not in item:
+      p.error(f"--curriculum: expected FACTOR=SCHEDULE, got {item!r}")
+    k, v = item.split("=", 1)
+    curriculum[k.strip().replace("-", "_")] = v.strip()
+  try:
+    curriculum = runner.curriculum_specs(curriculum)
+  except ValueError as e:
+    p.error(f"--curriculum: {e}")
 
   actor_lr = a.lr if a.lr is not None else a.actor_lr
   critic_lr = a.lr if a.lr is not None else a.critic_lr
@@ -221,6 +241,7 @@ def main(argv=None) -> int:
         [f"{k}{v}" for k, v in sorted({**env_kwargs, **{"eval_" + k: v for k, v in
                                                          eval_kwargs.items()}}.items())] +
         (["ib"] if config.infinite_bootstrap else []) +
+        [f"cur-{k}" for k in sorted(curriculum)] + (["repr"] if a.representation else []) +
         ([f"{len(conditions)}cond"] if conditions else [])))
     run_dir = os.path.join(a.runs_dir, name)
 
@@ -234,7 +255,8 @@ def main(argv=None) -> int:
         conditions=conditions or None, segment_evals=pick("segment_evals"),
         resume=not a.no_resume, max_periods=a.max_periods, checkpoint=not a.no_checkpoint,
         checkpoint_buffer=not a.no_checkpoint_buffer,
-        log=lambda s: print(s, flush=True), record_extra={"preset": preset_name})
+        log=lambda s: print(s, flush=True), record_extra={"preset": preset_name},
+        curriculum=curriculum or None, representation=a.representation)
   except ValueError as e:
     print(f"error: {e}", file=sys.stderr)
     return 2

@@ -145,14 +145,59 @@ class BatchedProgram:
 _PROGRAMS: dict = {}
 
 
-def get_program(robot: str, env_kwargs: dict | None, config: TD3Config):
+def curriculum_specs(curriculum: dict | None) -> dict:
+  """{factor: schedule text} from {factor: Schedule or its text}; checks every schedule."""
+  from envdesign_jax import curriculum as curriculum_lib
+  out = {}
+  for k, v in (curriculum or {}).items():
+    out[k] = curriculum_lib.spec(v if isinstance(v, curriculum_lib.Schedule)
+                                 else curriculum_lib.parse(v))
+  return out
+
+
+def get_program(robot: str, env_kwargs: dict | None, config: TD3Config,
+                curriculum: dict | None = None, representation: str | None = None):
   """(env, BatchedProgram) for a run, shared within the process so that repeated runs of the
-  same robot, env options and config (resumes, tests, notebooks) compile once."""
-  key = (robot, json.dumps(env_kwargs or {}, sort_keys=True), config)
+  same robot, env options, config, curriculum and representation (resumes, tests, notebooks)
+  compile once.
+
+  curriculum: {traced factor: Schedule or its text (curriculum.parse)} over env steps.
+  representation: ``RUN_DIR`` or ``RUN_DIR:SEED`` of a finished run: that run's trained actor
+  (condition 0, the given seed or its first), frozen and without its output layer, becomes the
+  input of the new agent (td3.frozen_representation).
+  """
+  from envdesign_jax import curriculum as curriculum_lib
+  specs = curriculum_specs(curriculum)
+  key = (robot, json.dumps(env_kwargs or {}, sort_keys=True), config,
+         json.dumps(specs, sort_keys=True), representation)
   if key not in _PROGRAMS:
     env = make_env(robot, env_kwargs)
-    _PROGRAMS[key] = (env, BatchedProgram(TD3(config, env)))
+    phi = pretrained_representation(representation) if representation else None
+    cur = {k: curriculum_lib.parse(v) for k, v in specs.items()} or None
+    if cur:
+      curriculum_lib.apply(env.default_params, cur, 0)        # names an unknown factor
+    _PROGRAMS[key] = (env, BatchedProgram(TD3(config, env, representation=phi,
+                                              curriculum=cur)))
   return _PROGRAMS[key]
+
+
+def pretrained_representation(spec: str):
+  """The frozen representation phi(obs) of ``RUN_DIR[:SEED]`` (see get_program)."""
+  from envdesign_jax.agents.td3 import frozen_representation
+  run_dir, seed = spec, ""
+  head, sep, tail = spec.rpartition(":")
+  if sep and tail.isdigit():
+    run_dir, seed = head, tail
+  if not os.path.isfile(os.path.join(run_dir, "config.json")):
+    raise ValueError(f"representation {spec!r}: {run_dir!r} is not a run folder (no "
+                     "config.json); give RUN_DIR or RUN_DIR:SEED of a trained run")
+  td3, agent, record = load_policies(run_dir)
+  seeds = list(record["seeds"])
+  s = int(seed) if seed else seeds[0]
+  if s not in seeds:
+    raise ValueError(f"representation {spec!r}: seed {s} is not in that run's seeds {seeds}")
+  actor = jax.tree.map(lambda x: np.asarray(x)[0, seeds.index(s)], agent.actor)
+  return frozen_representation(td3.nets, actor)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -297,13 +342,17 @@ class RunResult:
   run_dir: str
 
 
-def _config_record(robot, config, seeds, env_kwargs, eval_kwargs, conditions, extra):
+def _config_record(robot, config, seeds, env_kwargs, eval_kwargs, conditions, extra,
+                   curriculum=None, representation=None):
   return {"robot": robot, "td3": config.to_dict(), "seeds": [int(s) for s in seeds],
           "env_kwargs": dict(env_kwargs or {}), "eval_kwargs": dict(eval_kwargs or {}),
-          "conditions": [dict(c) for c in (conditions or [{}])], **(extra or {})}
+          "conditions": [dict(c) for c in (conditions or [{}])],
+          "curriculum": dict(curriculum or {}), "representation": representation,
+          **(extra or {})}
 
 
-_RECORD_KEYS = ("robot", "td3", "seeds", "env_kwargs", "eval_kwargs", "conditions")
+_RECORD_KEYS = ("robot", "td3", "seeds", "env_kwargs", "eval_kwargs", "conditions",
+                "curriculum", "representation")
 
 
 def train_run(robot: str, config: TD3Config, seeds: Sequence[int] = (0,),
@@ -312,6 +361,7 @@ def train_run(robot: str, config: TD3Config, seeds: Sequence[int] = (0,),
               segment_evals: int = 10, resume: bool = True, max_periods: int | None = None,
               checkpoint: bool = True, checkpoint_buffer: bool = True,
               log: Callable[[str], Any] | None = print, record_extra: dict | None = None,
+              curriculum: dict | None = None, representation: str | None = None,
               ) -> RunResult:
   """Trains ``robot`` (an envdesign_jax robot, or ``probe:<name>``) for every seed and condition.
 
@@ -319,7 +369,8 @@ def train_run(robot: str, config: TD3Config, seeds: Sequence[int] = (0,),
   env_kwargs go to ``envdesign_jax.make``; eval_kwargs and conditions: see condition_params.
   segment_evals: evaluation periods between checkpoints / CSV / plot / progress lines.
   max_periods: stop after this many periods in this call (the run resumes later from its
-  checkpoint); None runs to the end. Returns a RunResult.
+  checkpoint); None runs to the end. curriculum and representation: see get_program.
+  Returns a RunResult.
   """
   if segment_evals < 1:
     raise ValueError(f"segment_evals must be >= 1, got {segment_evals}")
@@ -327,7 +378,7 @@ def train_run(robot: str, config: TD3Config, seeds: Sequence[int] = (0,),
   if not seeds or len(set(seeds)) != len(seeds):
     raise ValueError(f"seeds must be distinct and at least one, got {seeds}")
   log = log or (lambda *_: None)
-  env, prog = get_program(robot, env_kwargs, config)
+  env, prog = get_program(robot, env_kwargs, config, curriculum, representation)
   td3 = prog.td3
   conditions = [dict(c) for c in (conditions or [{}])]
   tp, ep, ap = condition_params(env, config, eval_kwargs, conditions)
@@ -339,7 +390,7 @@ def train_run(robot: str, config: TD3Config, seeds: Sequence[int] = (0,),
   run_dir = run_dir or os.path.join("runs", robot.replace(":", "_"))
   os.makedirs(run_dir, exist_ok=True)
   record = _config_record(robot, config, seeds, env_kwargs, eval_kwargs, conditions,
-                          record_extra)
+                          record_extra, curriculum_specs(curriculum), representation)
   record.update(action_repeat=td3.action_repeat, agent_steps=td3.agent_steps,
                 buffer_capacity=td3.capacity, eval_max_steps=td3.eval_max_steps,
                 checkpoint_buffer=checkpoint_buffer, jax_version=jax.__version__,
@@ -354,7 +405,9 @@ def train_run(robot: str, config: TD3Config, seeds: Sequence[int] = (0,),
     if latest is not None:
       with open(cfg_path) as f:
         old = json.load(f)
-      diff = [k for k in _RECORD_KEYS if json.loads(json.dumps(record[k])) != old.get(k)]
+      missing = {"curriculum": {}, "representation": None}     # records before these existed
+      diff = [k for k in _RECORD_KEYS
+              if json.loads(json.dumps(record[k])) != old.get(k, missing.get(k))]
       if diff:
         raise ValueError(f"{run_dir} holds a checkpoint of a different run (differs in "
                          f"{diff}); choose another run folder or pass resume=False "
@@ -428,7 +481,8 @@ def load_policies(run_dir: str, step: int | None = None):
   with open(os.path.join(run_dir, "config.json")) as f:
     record = json.load(f)
   config = TD3Config.from_dict(record["td3"])
-  env, prog = get_program(record["robot"], record["env_kwargs"], config)
+  env, prog = get_program(record["robot"], record["env_kwargs"], config,
+                          record.get("curriculum"), record.get("representation"))
   td3 = prog.td3
   tp, _, _ = condition_params(env, config, record["eval_kwargs"], record["conditions"])
   keys = jnp.stack([jax.random.PRNGKey(s) for s in record["seeds"]])
