@@ -218,6 +218,17 @@ def check_transitions(robot, n=200, seed=1, env=None, transitions=None):
     rows.append(_row("2 obs", f"{name}: port as is", _rng(obs_b[:, idx]), "", e_as, OBS_TOL))
     rows.append(_row("2 obs", f"{name}: port + Bullet link lag", "", "", e_lag, OBS_TOL,
                      assert_=False))
+  # the joint_positions state feature (factor 2): the same points PyBullet reports for its links
+  keep = O.get_state(env)
+  jp_b = []
+  for x in tr:
+    O.set_state(env, x.after, bookkeeping=False)
+    jp_b.append(O.joint_points(env))
+  O.set_state(env, keep)
+  jp_b = np.stack(jp_b)
+  jp_m = np.asarray(pr.joint_points(b1[0], b1[1]))
+  rows.append(_row("2 obs", "joint_positions feature: joint xyz - torso COM (m)", _rng(jp_b), "",
+                   np.abs(jp_m - jp_b).max(), OBS_TOL))
   # contact flags where unambiguous (distance at the geometry of the last substep's collision)
   fd = _foot_dist_lagged(env, tr, h, lay.floating)
   fb = np.stack([x.after.feet_contact for x in tr])

@@ -163,6 +163,19 @@ def raw_observation_parts(env):
               speed=np.array(r.robot_body.speed()))
 
 
+def joint_points(env) -> np.ndarray:
+  """[n_actuated, 3]: where PyBullet puts each actuated joint (the world position of its child
+  link's frame) minus the torso COM, by fresh forward kinematics of the current state: the points
+  the joint_positions state feature describes."""
+  p, r, lay = env._p, env.robot, layout(env)
+  torso = r.robot_body.bodyPartIndex
+  com = (p.getBasePositionAndOrientation(lay.body)[0] if torso == -1 else
+         p.getLinkState(lay.body, torso, computeForwardKinematics=1)[0])
+  pts = [p.getLinkState(lay.body, j.jointIndex, computeForwardKinematics=1)[4]
+         for j in r.ordered_joints]
+  return np.asarray(pts, np.float64) - np.asarray(com, np.float64)
+
+
 def step(env, action):
   """The original ``env.step`` (stdout silenced). Returns obs, reward, done, rewards list."""
   with contextlib.redirect_stdout(io.StringIO()):

@@ -87,7 +87,15 @@ class PortProbe:
                      terminated=s.terminated, feet=s.feet_contact,
                      **{k: s.info[k] for k in R.TERMS})
 
+    def _joint_points(qpos, qvel):
+      # the joint_positions feature (each actuated joint's anchor minus the torso COM) at a
+      # fully refreshed (qpos, qvel): the port's own feature function on un-lagged data
+      d = env._refresh(env._data0.replace(qpos=jnp.asarray(qpos, jnp.float32),
+                                          qvel=jnp.asarray(qvel, jnp.float32)))
+      return env._joint_xyz(d, env._kinematic_readings(d)[0]).reshape(-1, 3)
+
     self.readings = jax.jit(jax.vmap(_readings))
+    self.joint_points = jax.jit(jax.vmap(_joint_points))
     self.judge_fn = jax.vmap(_judge)
     self.judge = jax.jit(self.judge_fn)
     self._make_b = jax.jit(jax.vmap(_make))
