@@ -207,6 +207,28 @@ def test_start_phase_has_no_updates(point_mass):
   np.testing.assert_array_equal(n_updates, PM_CFG.total_steps - PM_CFG.start_steps)
 
 
+@pytest.mark.parametrize("k", [1, 2, 4])
+def test_action_repeat_takes_one_gradient_step_per_k_env_steps(k):
+  """An env whose agent step is k env steps (EnvConfig.action_repeat; here a probe env that says
+  so): the budget and the evaluation grid stay in env steps, the agent takes total/k steps, and
+  the critic is updated once per agent step after the start phase: 1/k the gradient steps."""
+
+  class Repeated(probe_envs.ConstantReward):
+    action_repeat = k
+
+  cfg = TD3Config(total_steps=800, start_steps=160, eval_every=160, eval_episodes=1,
+                  hidden_sizes=(4,), batch_size=4)
+  train = td3_lib.make_train(cfg, Repeated())
+  out = jax.jit(train)(jax.random.PRNGKey(0))
+  np.testing.assert_array_equal(np.asarray(out.metrics["env_steps"]), np.arange(0, 801, 160))
+  assert int(out.state.agent_steps) == 800 // k
+  assert int(out.state.buffer.size) == 800 // k
+  assert int(out.state.agent.n_updates) == (800 - 160) // k
+  m = out.metrics                              # no updates before the start phase ends
+  assert np.all(np.isnan(np.asarray(m["critic_loss"])[:2]))
+  assert np.all(np.isfinite(np.asarray(m["critic_loss"])[2:]))
+
+
 def test_start_phase_stays_a_branch_under_vmap():
   """The start-phase lax.cond has an unbatched predicate, so vmap keeps it a conditional."""
   env = probe_envs.PointMass()
