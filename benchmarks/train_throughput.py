@@ -53,7 +53,7 @@ def bench_robot(robot: str, n_seeds: int, steps: int, repeats: int, hidden, buff
   env, prog = runner.get_program(robot, None, cfg)
   tp, ep, ap = runner.condition_params(env, cfg, None, None)
   keys = jnp.stack([jax.random.PRNGKey(s) for s in range(n_seeds)])
-  template = jax.eval_shape(prog.init, keys, tp)
+  template = prog.template(keys, tp)
   t = time.perf_counter()
   compile_s = prog.compile(template, tp, ep, ap)
   state = prog.init(keys, tp)

@@ -109,37 +109,117 @@ def condition_label(c: dict) -> str:
 
 
 class BatchedProgram:
-  """Jitted, vmapped (conditions outer, seeds inner) ``init`` and ``chunk`` of one TD3.
+  """Jitted, vmapped (conditions outer, seeds inner) ``init`` and ``chunk`` of one TD3, with the
+  seed axis spread over ``devices`` (default: every device JAX sees, all hosts included).
 
   init(keys [S], tp [C]) -> state [C, S]; chunk(state, period, tp, ep, ap) -> (state, metrics
   [C, S]) runs evaluation period ``period`` (-1: only the step-0 evaluation); the state is
   donated. ``compile(state, tp, ep, ap)`` compiles ahead (once per shape) and returns seconds.
+
+  On one device this is the plain vmapped program. On n > 1 devices both functions are
+  ``shard_map``s over a one-axis ``Mesh`` ("runs"): each device runs the same vmapped program on
+  its S / n seeds of every condition (the runs are independent, so nothing crosses devices);
+  S must then be a multiple of n -- ``pad_seeds`` says how many seeds to add (train_run adds
+  and drops them). The per-seed result does not depend on n.
   """
 
-  def __init__(self, td3: TD3):
+  AXIS = "runs"
+
+  def __init__(self, td3: TD3, devices=None):
+    from jax.sharding import Mesh, NamedSharding, PartitionSpec as P
     self.td3 = td3
-    self.init = jax.jit(jax.vmap(jax.vmap(td3.init, in_axes=(0, None)), in_axes=(None, 0)))
-    f = jax.vmap(jax.vmap(td3.run_chunk, in_axes=(0, None, None, None, None)),
-                 in_axes=(0, None, 0, 0, 0))
-    self._chunk = jax.jit(f, donate_argnums=0)
+    self.devices = list(jax.devices() if devices is None else devices)
+    self.n_devices = len(self.devices)
+    self.mesh = Mesh(np.array(self.devices), (self.AXIS,))
+    init = jax.vmap(jax.vmap(td3.init, in_axes=(0, None)), in_axes=(None, 0))
+    chunk = jax.vmap(jax.vmap(td3.run_chunk, in_axes=(0, None, None, None, None)),
+                     in_axes=(0, None, 0, 0, 0))
+    self._init_unsharded = init
+    runs = P(None, self.AXIS)                      # [condition, seed, ...]: seeds split
+    self.run_sharding = NamedSharding(self.mesh, runs)
+    self.replicated = NamedSharding(self.mesh, P())
+    if self.n_devices > 1:
+      init = jax.shard_map(init, mesh=self.mesh, in_specs=(P(self.AXIS), P()), out_specs=runs)
+      chunk = jax.shard_map(chunk, mesh=self.mesh, in_specs=(runs, P(), P(), P(), P()),
+                            out_specs=(runs, runs))
+    self._init = jax.jit(init)
+    self._chunk = jax.jit(chunk, donate_argnums=0)
     self._compiled: dict = {}
+
+  def pad_seeds(self, n_seeds: int) -> int:
+    """How many seeds to add so that every device gets as many."""
+    return -n_seeds % self.n_devices
+
+  def describe(self, n_cond: int, n_seeds: int) -> str:
+    """How the work is split, in words."""
+    pad = self.pad_seeds(n_seeds)
+    kinds = sorted({f"{d.platform}:{d.device_kind}" for d in self.devices})
+    per = (n_seeds + pad) // self.n_devices
+    text = (f"{n_cond} condition(s) x {n_seeds} seed(s) on {self.n_devices} device(s) "
+            f"({', '.join(kinds)}; {jax.process_count()} process(es))")
+    if self.n_devices > 1:
+      text += (f": seeds split over the devices, {per} per device for each condition"
+               + (f" ({pad} padding seed(s) added and dropped)" if pad else ""))
+    return text
+
+  def template(self, keys, tp):
+    """The state's shapes for keys [S] (any S)."""
+    return jax.eval_shape(self._init_unsharded, keys, tp)
+
+  def place(self, tree, sharding=None):
+    """``tree`` as global arrays laid out for the program (seeds split, or replicated)."""
+    if self.n_devices == 1:
+      return tree
+    sh = sharding or self.run_sharding
+
+    def put(x):
+      if jax.process_count() == 1:
+        return jax.device_put(x, sh)
+      x = np.asarray(jax.device_get(x))
+      return jax.make_array_from_callback(x.shape, sh, lambda idx: x[idx])
+    return jax.tree.map(put, tree)
+
+  def init(self, keys, tp):
+    if self.n_devices > 1:
+      keys = self.place(keys, jax.sharding.NamedSharding(self.mesh,
+                                                         jax.sharding.PartitionSpec(self.AXIS)))
+      tp = self.place(tp, self.replicated)
+    return self._init(keys, tp)
 
   @staticmethod
   def _signature(args):
     leaves, treedef = jax.tree.flatten(args)
     return treedef, tuple((tuple(x.shape), str(x.dtype)) for x in leaves)
 
+  def _lower_args(self, state, tp, ep, ap):
+    if self.n_devices == 1:
+      return state, tp, ep, ap
+    shape = lambda sh: (lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=sh))
+    return (jax.tree.map(shape(self.run_sharding), state),
+            *(jax.tree.map(shape(self.replicated), t) for t in (tp, ep, ap)))
+
   def compile(self, state, tp, ep, ap) -> float:
     sig = self._signature((state, tp, ep, ap))
     if sig in self._compiled:
       return 0.0
     t = time.time()
+    state, tp, ep, ap = self._lower_args(state, tp, ep, ap)
     self._compiled[sig] = self._chunk.lower(state, jnp.int32(0), tp, ep, ap).compile()
     return time.time() - t
 
   def chunk(self, state, period: int, tp, ep, ap):
     f = self._compiled.get(self._signature((state, tp, ep, ap)), self._chunk)
+    if self.n_devices > 1:
+      tp, ep, ap = (self.place(t, self.replicated) for t in (tp, ep, ap))
     return f(state, jnp.int32(period), tp, ep, ap)
+
+
+def fetch(tree):
+  """Host numpy copies of (possibly sharded, possibly multi-host) arrays."""
+  if jax.process_count() > 1:
+    from jax.experimental import multihost_utils
+    return multihost_utils.process_allgather(tree, tiled=True)
+  return jax.device_get(tree)
 
 
 _PROGRAMS: dict = {}
@@ -156,7 +236,8 @@ def curriculum_specs(curriculum: dict | None) -> dict:
 
 
 def get_program(robot: str, env_kwargs: dict | None, config: TD3Config,
-                curriculum: dict | None = None, representation: str | None = None):
+                curriculum: dict | None = None, representation: str | None = None,
+                devices=None):
   """(env, BatchedProgram) for a run, shared within the process so that repeated runs of the
   same robot, env options, config, curriculum and representation (resumes, tests, notebooks)
   compile once.
@@ -165,11 +246,13 @@ def get_program(robot: str, env_kwargs: dict | None, config: TD3Config,
   representation: ``RUN_DIR`` or ``RUN_DIR:SEED`` of a finished run: that run's trained actor
   (condition 0, the given seed or its first), frozen and without its output layer, becomes the
   input of the new agent (td3.frozen_representation).
+  devices: the devices the seeds are spread over (default: all, see BatchedProgram).
   """
   from envdesign_jax import curriculum as curriculum_lib
+  devices = list(jax.devices() if devices is None else devices)
   specs = curriculum_specs(curriculum)
   key = (robot, json.dumps(env_kwargs or {}, sort_keys=True), config,
-         json.dumps(specs, sort_keys=True), representation)
+         json.dumps(specs, sort_keys=True), representation, tuple(d.id for d in devices))
   if key not in _PROGRAMS:
     env = make_env(robot, env_kwargs)
     phi = pretrained_representation(representation) if representation else None
@@ -177,7 +260,7 @@ def get_program(robot: str, env_kwargs: dict | None, config: TD3Config,
     if cur:
       curriculum_lib.apply(env.default_params, cur, 0)        # names an unknown factor
     _PROGRAMS[key] = (env, BatchedProgram(TD3(config, env, representation=phi,
-                                              curriculum=cur)))
+                                              curriculum=cur), devices))
   return _PROGRAMS[key]
 
 
@@ -303,8 +386,9 @@ def write_curves(run_dir: str, rows: list[dict], title: str = ""):
   """Writes curves.csv and curves.png (mean +- std over seeds per condition)."""
   import pandas as pd
   df = pd.DataFrame(rows)
-  df.to_csv(os.path.join(run_dir, "curves.csv"), index=False)
-  plot_curves(df, os.path.join(run_dir, "curves.png"), title)
+  if jax.process_index() == 0:               # one writer when a sweep spans several hosts
+    df.to_csv(os.path.join(run_dir, "curves.csv"), index=False)
+    plot_curves(df, os.path.join(run_dir, "curves.png"), title)
   return df
 
 
@@ -362,14 +446,15 @@ def train_run(robot: str, config: TD3Config, seeds: Sequence[int] = (0,),
               checkpoint: bool = True, checkpoint_buffer: bool = True,
               log: Callable[[str], Any] | None = print, record_extra: dict | None = None,
               curriculum: dict | None = None, representation: str | None = None,
-              ) -> RunResult:
+              devices=None) -> RunResult:
   """Trains ``robot`` (an envdesign_jax robot, or ``probe:<name>``) for every seed and condition.
 
   seeds: the run keys are ``jax.random.PRNGKey(seed)`` (the same seeds in every condition).
   env_kwargs go to ``envdesign_jax.make``; eval_kwargs and conditions: see condition_params.
   segment_evals: evaluation periods between checkpoints / CSV / plot / progress lines.
   max_periods: stop after this many periods in this call (the run resumes later from its
-  checkpoint); None runs to the end. curriculum and representation: see get_program.
+  checkpoint); None runs to the end. curriculum, representation and devices (default: every
+  device; the seeds are split over them): see get_program and BatchedProgram.
   Returns a RunResult.
   """
   if segment_evals < 1:
@@ -378,12 +463,17 @@ def train_run(robot: str, config: TD3Config, seeds: Sequence[int] = (0,),
   if not seeds or len(set(seeds)) != len(seeds):
     raise ValueError(f"seeds must be distinct and at least one, got {seeds}")
   log = log or (lambda *_: None)
-  env, prog = get_program(robot, env_kwargs, config, curriculum, representation)
+  env, prog = get_program(robot, env_kwargs, config, curriculum, representation, devices)
   td3 = prog.td3
   conditions = [dict(c) for c in (conditions or [{}])]
   tp, ep, ap = condition_params(env, config, eval_kwargs, conditions)
-  keys = jnp.stack([jax.random.PRNGKey(s) for s in seeds])
   n_cond, n_seed = len(conditions), len(seeds)
+  # padding seeds (only when the seeds do not split evenly over the devices): extra runs with
+  # keys of their own, dropped from every output and from the checkpoints
+  n_pad = prog.pad_seeds(n_seed)
+  keys = jnp.stack([jax.random.PRNGKey(s) for s in seeds] +
+                   [jax.random.PRNGKey(max(seeds) + 1 + i) for i in range(n_pad)])
+  real = lambda tree: jax.tree.map(lambda x: x[:, :n_seed], tree)
   extra_cols = {"robot": robot}
   title = f"{robot}: TD3 test return, mean \u00b1 std over seeds"
 
@@ -394,7 +484,7 @@ def train_run(robot: str, config: TD3Config, seeds: Sequence[int] = (0,),
   record.update(action_repeat=td3.action_repeat, agent_steps=td3.agent_steps,
                 buffer_capacity=td3.capacity, eval_max_steps=td3.eval_max_steps,
                 checkpoint_buffer=checkpoint_buffer, jax_version=jax.__version__,
-                device=str(jax.devices()[0].device_kind))
+                device=str(prog.devices[0].device_kind), n_devices=prog.n_devices)
   cfg_path = os.path.join(run_dir, "config.json")
   ckpt_dir = os.path.join(run_dir, "checkpoints")
   if not resume and os.path.isdir(ckpt_dir):
@@ -416,13 +506,19 @@ def train_run(robot: str, config: TD3Config, seeds: Sequence[int] = (0,),
         raise ValueError(f"the checkpoint in {run_dir} has no buffer/env state (saved with "
                          "checkpoint_buffer=False), so the run cannot resume exactly; "
                          "pass resume=False (--no-resume) to start over")
-    with open(cfg_path, "w") as f:
-      json.dump(record, f, indent=2)
+    if jax.process_index() == 0:
+      with open(cfg_path, "w") as f:
+        json.dump(record, f, indent=2)
 
     t0 = time.time()
-    template = jax.eval_shape(prog.init, keys, tp)
+    log(f"[{robot}] {prog.describe(n_cond, n_seed)}")
+    template = prog.template(keys, tp)
     if latest is not None:
-      state, meta = restore_checkpoint(mngr, latest, template)
+      state, meta = restore_checkpoint(mngr, latest, prog.template(keys[:n_seed], tp))
+      if n_pad:     # padding runs are not saved: stand-ins copied from the first seed
+        state = jax.tree.map(lambda x: jnp.concatenate([x] + [x[:, :1]] * n_pad, axis=1),
+                             state)
+      state = prog.place(state)
       done, rows = int(meta["periods_done"]), list(meta["rows"])
       log(f"[{robot}] resumed from {run_dir} at period {done}/{td3.n_chunks} "
           f"({done * config.eval_every} env steps)")
@@ -435,7 +531,7 @@ def train_run(robot: str, config: TD3Config, seeds: Sequence[int] = (0,),
     if latest is None:
       state = prog.init(keys, tp)
       state, m0 = prog.chunk(state, -1, tp, ep, ap)
-      m0 = jax.tree.map(lambda x: np.asarray(x)[None], jax.device_get(m0))
+      m0 = jax.tree.map(lambda x: np.asarray(x)[None], real(fetch(m0)))
       done, rows = 0, metrics_to_rows(m0, seeds, conditions, extra_cols)
 
     run_t0 = seg_t0 = time.time()
@@ -446,7 +542,7 @@ def train_run(robot: str, config: TD3Config, seeds: Sequence[int] = (0,),
       done, seg_periods, ran = done + 1, seg_periods + 1, ran + 1
       if not (done % segment_evals == 0 or done == td3.n_chunks or ran == max_periods):
         continue
-      ms = jax.device_get(pending)                    # waits for the segment to finish
+      ms = real(fetch(pending))                       # waits for the segment to finish
       dt = time.time() - seg_t0
       stacked = {k: np.stack([m[k] for m in ms]) for k in ms[0]}
       rows = rows + metrics_to_rows(stacked, seeds, conditions, extra_cols)
@@ -458,12 +554,13 @@ def train_run(robot: str, config: TD3Config, seeds: Sequence[int] = (0,),
           f"{np.mean(last):9.1f} +- {np.std(last):7.1f} | {dt:6.1f} s")
       write_curves(run_dir, rows, title)
       if mngr is not None:
-        save_checkpoint(mngr, done, state, {"periods_done": done, "rows": rows},
-                        with_rest=checkpoint_buffer)
+        save_checkpoint(mngr, done, real(state) if n_pad else state,
+                        {"periods_done": done, "rows": rows}, with_rest=checkpoint_buffer)
       seg_t0, pending, seg_periods = time.time(), [], 0
     run_s = time.time() - run_t0
     df = write_curves(run_dir, rows, title)
-    with open(os.path.join(run_dir, "timing.json"), "w") as f:
+    with open(os.path.join(run_dir, "timing.json") if jax.process_index() == 0 else os.devnull,
+              "w") as f:
       json.dump({"wall_s_this_call": time.time() - t0, "compile_s": compile_s,
                  "periods_this_call": ran, "train_s_this_call": run_s,
                  "agent_steps_per_s_all_runs": ran * td3.chunk_steps * n_seed * n_cond /
@@ -472,7 +569,7 @@ def train_run(robot: str, config: TD3Config, seeds: Sequence[int] = (0,),
   finally:
     if mngr is not None:
       mngr.close()
-  return RunResult(curves=df, state=state, periods_done=done, finished=done == td3.n_chunks,
+  return RunResult(curves=df, state=real(state) if n_pad else state, periods_done=done, finished=done == td3.n_chunks,
                    run_dir=run_dir)
 
 
@@ -486,7 +583,7 @@ def load_policies(run_dir: str, step: int | None = None):
   td3 = prog.td3
   tp, _, _ = condition_params(env, config, record["eval_kwargs"], record["conditions"])
   keys = jnp.stack([jax.random.PRNGKey(s) for s in record["seeds"]])
-  template = jax.eval_shape(prog.init, keys, tp)
+  template = prog.template(keys, tp)
   mngr = _manager(run_dir)
   step = mngr.latest_step() if step is None else step
   if step is None:
