@@ -139,9 +139,11 @@ class BatchedProgram:
     self.run_sharding = NamedSharding(self.mesh, runs)
     self.replicated = NamedSharding(self.mesh, P())
     if self.n_devices > 1:
-      init = jax.shard_map(init, mesh=self.mesh, in_specs=(P(self.AXIS), P()), out_specs=runs)
+      # check_vma off: nothing crosses devices, and the per-run loops start from constants
+      init = jax.shard_map(init, mesh=self.mesh, in_specs=(P(self.AXIS), P()), out_specs=runs,
+                           check_vma=False)
       chunk = jax.shard_map(chunk, mesh=self.mesh, in_specs=(runs, P(), P(), P(), P()),
-                            out_specs=(runs, runs))
+                            out_specs=(runs, runs), check_vma=False)
     self._init = jax.jit(init)
     self._chunk = jax.jit(chunk, donate_argnums=0)
     self._compiled: dict = {}

@@ -1,0 +1,37 @@
+"""Run in a fresh process with XLA_FLAGS=--xla_force_host_platform_device_count=4 by
+tests/test_sharding.py: the same TD3 sweep (probe env, 2 conditions x 3 seeds) on 1, 2 and 4
+devices; prints a JSON of each run's per-seed curves, the devices used and the split."""
+import json
+import sys
+
+import jax
+import numpy as np
+
+from envdesign_jax.agents import runner
+from envdesign_jax.agents.td3 import TD3Config
+
+out_dir = sys.argv[1]
+cfg = TD3Config(total_steps=400, start_steps=100, eval_every=100, eval_episodes=2,
+                hidden_sizes=(16, 16), batch_size=16)
+conds = [{"action_scale": 1.0}, {"action_scale": 0.5}]
+result = {"n_devices_visible": len(jax.devices())}
+for n in (1, 2, 4):
+  logs = []
+  r = runner.train_run("probe:point_mass", cfg, seeds=[0, 1, 2], run_dir=f"{out_dir}/d{n}",
+                       conditions=conds, segment_evals=2, checkpoint=(n == 4),
+                       devices=jax.devices()[:n], log=logs.append)
+  df = r.curves.sort_values(["condition", "seed", "env_steps"])
+  leaf = jax.tree.leaves(r.state.agent.actor)[0]
+  result[str(n)] = {"test_return": df.test_return.tolist(), "critic_loss":
+                    np.nan_to_num(df.critic_loss.to_numpy()).tolist(),
+                    "log": logs[0], "state_shape": list(leaf.shape),
+                    "state_devices": len(leaf.devices())}
+# resume of the 4-device run from its checkpoint at period 2 equals the uninterrupted run
+r = runner.train_run("probe:point_mass", cfg, seeds=[0, 1, 2], run_dir=f"{out_dir}/d4r",
+                     conditions=conds, segment_evals=2, devices=jax.devices(), max_periods=2,
+                     log=None)
+r = runner.train_run("probe:point_mass", cfg, seeds=[0, 1, 2], run_dir=f"{out_dir}/d4r",
+                     conditions=conds, segment_evals=2, devices=jax.devices(), log=None)
+df = r.curves.sort_values(["condition", "seed", "env_steps"])
+result["4_resumed"] = {"test_return": df.test_return.tolist()}
+print("RESULT " + json.dumps(result))
