@@ -4,6 +4,8 @@
     python -m envdesign_jax.train --robot hopper --seeds 10 --steps 1000000 --full
     python -m envdesign_jax.train --robot walker2d --survival-bonus 5 --eval-survival-bonus 0
     python -m envdesign_jax.train --robot hopper --condition kappa=0 --condition kappa=0.5
+    python -m envdesign_jax.train --robot hopper --curriculum kappa=step:0.3:0:180000
+    python -m envdesign_jax.train --robot hopper --representation runs/hopper_full_1000k
 
 Without ``--full`` / ``--small`` the size follows the machine: on a GPU the study's full-size
 settings (10 seeds, 1M env steps, 25k random start steps, 10 test episodes every 5000 steps,
@@ -11,6 +13,10 @@ settings (10 seeds, 1M env steps, 25k random start steps, 10 test episodes every
 2k random start steps, 5 test episodes every 2000 steps, 64-64 networks). Any option given on
 the command line overrides the preset. The run folder gets config.json, curves.csv, curves.png,
 timing.json and orbax checkpoints; running the same command again resumes from the last one.
+
+The seeds are split over every device JAX sees (jax.sharding: a Mesh over the devices, the seed
+axis partitioned, one shard_map'ed program); the first progress line says how. A seed's result
+does not depend on the number of devices. Over several hosts, add ``--distributed``.
 """
 from __future__ import annotations
 
@@ -109,6 +115,12 @@ def build_parser() -> argparse.ArgumentParser:
   g.add_argument("--no-checkpoint-buffer", action="store_true",
                  help="checkpoint only the agent (networks, targets, Adam states), not the "
                       "replay buffer/env states: smaller, but the run cannot resume")
+  g.add_argument("--distributed", action="store_true",
+                 help="a sweep over several hosts: call jax.distributed.initialize() first (the "
+                      "coordinator, process count and id come from the cluster environment, e.g. "
+                      "SLURM, or JAX_COORDINATOR_ADDRESS / JAX_NUM_PROCESSES / JAX_PROCESS_ID); "
+                      "run the same command on every host. On one host nothing is needed: the "
+                      "seeds are always split over every local device")
   g.add_argument("--jax-cache", default=os.environ.get(
       "JAX_COMPILATION_CACHE_DIR", os.path.join(os.path.expanduser("~"), ".cache",
                                                 "envdesign_jax", "xla")),
@@ -174,6 +186,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
   p = build_parser()
   a = p.parse_args(argv)
+  if a.distributed:
+    import jax
+    jax.distributed.initialize()
   if a.jax_cache:
     import jax
     jax.config.update("jax_compilation_cache_dir", a.jax_cache)
