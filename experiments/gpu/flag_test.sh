@@ -7,7 +7,7 @@ source experiments/gpu/common.sh
 args="--robots hopper --steps 300 --jax-cache /tmp/jaxcache"
 for v in default cb; do
   f=""; [ $v = cb ] && f="$CB_FLAGS"
-  for n in 1 10 100; do
+  for n in ${FLAG_SEEDS:-1 10 100}; do
     XLA_FLAGS="$f" python3 benchmarks/train_throughput.py $args --seeds $n --repeats 1 > $W/logs/warm_${v}_$n.log 2>&1 &
   done
 done
@@ -21,8 +21,10 @@ import json, os
 o = os.environ["OUT"]
 r = {v: json.load(open(f"{o}/flags_{v}.json"))["results"][0] for v in ("default", "cb")}
 best = "cb" if r["cb"]["learn_step_s"] < 0.95 * r["default"]["learn_step_s"] else "default"
-open("/tmp/gpu/best_flags", "w").write(os.environ["CB_FLAGS"] if best == "cb" else "")
+print("faster:", best)
+if not os.environ.get("FLAG_SEEDS"):
+  open("/tmp/gpu/best_flags", "w").write(os.environ["CB_FLAGS"] if best == "cb" else "")
 open("/tmp/gpu/best_name", "w").write(best)
-print("best:", best)
 PY
+[ -n "$FLAG_SEEDS" ] && exit 0
 XLA_FLAGS="$(cat $W/best_flags)" python3 benchmarks/train_throughput.py $args --seeds 1,100 --repeats 3 --json $OUT/flags_$(cat $W/best_name)_1_100.json 2>&1 | tee $W/logs/flags_1_100.log

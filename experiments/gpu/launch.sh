@@ -5,7 +5,7 @@
 source experiments/gpu/common.sh
 export XLA_FLAGS="$(cat $W/best_flags 2>/dev/null)"
 T="python3 -m envdesign_jax.train --full --no-checkpoint"
-L="--steps 300000 --eval-every 10000 --segment-evals 3"
+L="--steps 300000 --eval-every 15000 --segment-evals 2"
 $T --robot hopper --seeds 10 $L --run-dir $W/runs/learn_hopper > $W/logs/learn_hopper.log 2>&1 &
 for r in walker2d halfcheetah ant humanoid; do
   $T --robot $r --seeds 3 $L --run-dir $W/runs/learn_$r > $W/logs/learn_$r.log 2>&1 &
