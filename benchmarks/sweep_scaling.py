@@ -1,0 +1,73 @@
+"""The same sweep on one device and on every device: wall time and agent steps/s side by side
+(issue 6). Runs ``runner.train_run`` twice in one process (compiles excluded from the rates).
+
+    python benchmarks/sweep_scaling.py --robot hopper --seeds 32 --steps 20000 --out FILE
+
+On a CPU, ``XLA_FLAGS=--xla_force_host_platform_device_count=4`` gives 4 virtual devices that
+share the same cores: a check that the script runs, not a speed-up.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from machine import machine_name  # noqa: E402
+
+
+def main(argv=None) -> int:
+  p = argparse.ArgumentParser(description=__doc__,
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+  p.add_argument("--robot", default="hopper")
+  p.add_argument("--seeds", type=int, default=32, help="seeds of the sweep (32)")
+  p.add_argument("--conditions", default="", help="conditions K=V[,K=V];K=V... (none)")
+  p.add_argument("--steps", type=int, default=20_000, help="env steps per run (20000)")
+  p.add_argument("--eval-every", type=int, default=5_000)
+  p.add_argument("--hidden", default="256,256")
+  p.add_argument("--out", default=None, help="write the markdown table here")
+  a = p.parse_args(argv)
+
+  import jax
+  from envdesign_jax.agents import runner
+  from envdesign_jax.agents.td3 import TD3Config
+  cfg = TD3Config(total_steps=a.steps, start_steps=min(a.eval_every, a.steps),
+                  eval_every=a.eval_every, eval_episodes=5,
+                  hidden_sizes=tuple(int(h) for h in a.hidden.split(",")))
+  conds = [{k: float(v) for k, v in (kv.split("=") for kv in c.split(","))}
+           for c in a.conditions.split(";") if c] or None
+  rows = []
+  for devs in ([jax.devices()[0]], jax.devices()):
+    logs = []
+    with tempfile.TemporaryDirectory() as d:
+      r = runner.train_run(a.robot, cfg, list(range(a.seeds)), d, conditions=conds,
+                           segment_evals=10**6, checkpoint=False, devices=devs,
+                           log=logs.append)
+      t = json.load(open(os.path.join(d, "timing.json")))
+    rows.append(dict(devices=len(devs), split=logs[0], wall_s=t["train_s_this_call"],
+                     compile_s=t["compile_s"], rate=t["agent_steps_per_s_all_runs"],
+                     final=float(r.curves[r.curves.env_steps == a.steps].test_return.mean())))
+    print(rows[-1], flush=True)
+  base = rows[0]
+  lines = [f"## Sweep scaling on {machine_name()} ({len(jax.devices())} devices)", "",
+           f"`benchmarks/sweep_scaling.py --robot {a.robot} --seeds {a.seeds} --steps {a.steps}`"
+           f"; jax {jax.__version__}; compile excluded.", "",
+           "| devices | training wall (s) | agent steps/s (all runs) | speed-up | compile (s) | "
+           "mean final test return |", "|---:|---:|---:|---:|---:|---:|"]
+  for r in rows:
+    lines.append(f"| {r['devices']} | {r['wall_s']:.1f} | {r['rate']:.0f} | "
+                 f"{r['rate'] / base['rate']:.2f} | {r['compile_s']:.0f} | {r['final']:.1f} |")
+  lines += ["", "Split: " + rows[-1]["split"]]
+  text = "\n".join(lines) + "\n"
+  print(text)
+  if a.out:
+    with open(a.out, "w") as f:
+      f.write(text)
+  return 0
+
+
+if __name__ == "__main__":
+  sys.exit(main())
