@@ -9,7 +9,8 @@ of a step from below: syncs x (device-to-host round trip) + kernels x (launch ga
 
     python benchmarks/control_flow.py --robots hopper,humanoid [--out FILE]
 
-``jaxpr equations`` counts primitives before XLA's fusion (an upper bound on kernels, not the
+The training step is the body of the training loop: the loop's own trip (one per two agent
+steps) is not in its counts. ``jaxpr equations`` counts primitives before XLA's fusion (an upper bound on kernels, not the
 kernel count); ``while``/``cond`` are the executions per agent step. A ``while_loop`` whose trip
 count is data-dependent is counted once per execution with the body counted once (``dynamic``).
 """
@@ -31,7 +32,9 @@ def count(jaxpr, mult=1, out=None):
     p = eqn.params
     if name == "scan":
       n = int(p["length"])
-      out["loop iterations (scan)"] += mult * n
+      unroll = max(1, int(p.get("unroll", 1)) if not isinstance(p.get("unroll"), bool) else
+                   (n if p.get("unroll") else 1))
+      out["loop iterations (scan)"] += mult * -(-n // unroll)   # XLA loop trips
       count(p["jaxpr"].jaxpr, mult * n, out)
     elif name == "while":
       out["loop iterations (while_loop, dynamic: counted once)"] += mult

@@ -50,7 +50,7 @@ def bench_robot(robot: str, n_seeds: int, steps: int, repeats: int, hidden, buff
   # Period 0 is all start phase, periods >= 1 all learning; evaluation cut to one step.
   cfg = TD3Config(total_steps=3 * steps, start_steps=steps, eval_every=steps, eval_episodes=1,
                   eval_max_steps=1, hidden_sizes=hidden, buffer_size=buffer_size)
-  env, prog = runner.get_program(robot, None, cfg)
+  env, prog = runner.get_program(robot, None, cfg, devices=jax.devices()[:1])   # one device
   tp, ep, ap = runner.condition_params(env, cfg, None, None)
   keys = jnp.stack([jax.random.PRNGKey(s) for s in range(n_seeds)])
   template = prog.template(keys, tp)

@@ -40,3 +40,39 @@ def test_schedule_acts_inside_the_training_program():
   train = td3_lib.make_train(cfg, env, curriculum={"reward": C.step_schedule(1.0, 3.0, at=400)})
   out = jax.jit(train)(jax.random.PRNGKey(0))
   np.testing.assert_allclose(np.asarray(out.metrics["train_return"])[-2:], [1.0, 3.0], atol=1e-6)
+
+
+def test_schedule_text_round_trip_and_errors():
+  s = C.parse("step:0.3:0:180000")
+  assert s.kind == "step" and float(s(179_999)) == pytest.approx(0.3) and float(s(180_000)) == 0
+  lin = C.parse("linear:1.6:1:0:500000")
+  assert float(lin(250_000)) == pytest.approx(1.3)
+  for sch in (s, lin):
+    back = C.parse(C.spec(sch))
+    assert back.kind == sch.kind
+    for f in ("start", "end", "t0", "t1"):
+      assert float(getattr(back, f)) == float(getattr(sch, f))
+  with pytest.raises(ValueError, match="kind must be one of"):
+    C.parse("cosine:1:0:5")
+  with pytest.raises(ValueError, match="takes 3 numbers"):
+    C.parse("step:1:0")
+  with pytest.raises(ValueError, match="must be a number"):
+    C.parse("step:1:zero:5")
+
+
+def test_curriculum_from_the_command_line(tmp_path):
+  """--curriculum reaches the training program (train_return follows the schedule) and is
+  recorded; a factor both scheduled and set by a condition is refused."""
+  import json
+  from envdesign_jax import train as cli
+  base = ["--robot", "probe:constant", "--steps", "800", "--start-steps", "200", "--eval-every",
+          "400", "--eval-episodes", "1", "--hidden", "8", "--batch-size", "8", "--seeds", "1",
+          "--no-checkpoint", "--jax-cache", ""]
+  run = str(tmp_path / "cur")
+  assert cli.main(base + ["--curriculum", "reward=step:1:3:400", "--run-dir", run]) == 0
+  import pandas as pd
+  df = pd.read_csv(f"{run}/curves.csv")
+  np.testing.assert_allclose(df.train_return.to_numpy()[1:], [1.0, 3.0], atol=1e-6)
+  assert json.load(open(f"{run}/config.json"))["curriculum"] == {"reward": "step:1.0:3.0:400.0"}
+  assert cli.main(base + ["--curriculum", "reward=step:1:3:400", "--condition", "reward=2",
+                          "--run-dir", str(tmp_path / "clash")]) == 2

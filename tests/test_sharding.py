@@ -33,7 +33,9 @@ def test_results_do_not_depend_on_the_number_of_devices(tmp_path):
   assert r["4"]["state_devices"] == 4 and r["1"]["state_devices"] == 1
   assert "on 4 device(s)" in r["4"]["log"] and "1 padding seed" in r["4"]["log"], r["4"]["log"]
   assert "on 2 device(s)" in r["2"]["log"] and "padding" in r["2"]["log"]
-  np.testing.assert_allclose(r["4_resumed"]["test_return"], r["4"]["test_return"], rtol=1e-6,
-                             atol=1e-6)
+  for n in ("2", "1"):
+    res = r[f"resumed_on_{n}"]
+    assert "resumed from" in res["log"] and res["periods_this_call"] == 2, res
+    np.testing.assert_allclose(res["test_return"], r["4"]["test_return"], rtol=1e-5, atol=1e-4)
   # the seeds differ from each other (the comparison is not between constant curves)
   assert len(set(np.round(one["test_return"], 3))) > 3

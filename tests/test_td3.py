@@ -5,6 +5,8 @@ Compiled programs are shared through module-scope fixtures; networks and runs ar
 """
 from __future__ import annotations
 
+import os
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -354,3 +356,29 @@ def test_cli_and_cross_evaluation(tmp_path, capsys):
   df = runner.evaluate_run(run_dir, n_episodes=3, action_scale=0.25)
   assert len(df) == 4 and set(df.seed) == {0, 1}
   assert np.all(np.isfinite(df.test_return)) and np.all(df.test_length == 50)
+
+
+def test_representation_from_a_run_folder(tmp_path):
+  """--representation RUN_DIR:SEED trains a new agent on the frozen actor of a trained run; the
+  run records the source pinned to its checkpoint, and a bad seed is named."""
+  import json
+  from envdesign_jax import train as cli
+  base = ["--robot", "probe:point_mass", "--steps", "400", "--start-steps", "100",
+          "--eval-every", "200", "--eval-episodes", "2", "--hidden", "8", "--jax-cache", ""]
+  src = str(tmp_path / "src")
+  assert cli.main(base + ["--seeds", "2", "--run-dir", src, "--no-checkpoint-buffer"]) == 0
+  new = str(tmp_path / "new")
+  assert cli.main(base + ["--seeds", "1", "--run-dir", new, "--no-checkpoint",
+                          "--representation", f"{src}:1"]) == 0
+  rec = json.load(open(f"{new}/config.json"))["representation"]
+  assert rec == f"{os.path.abspath(src)}:1@2"
+  # the new agent's actor reads the 8 frozen features, not the 2-d observation
+  env, prog = runner.get_program("probe:point_mass", None, prog_config(new), representation=rec)
+  assert prog.td3.nets.init(jax.random.PRNGKey(0))[0]["params"]["Dense_0"]["kernel"].shape[0] == 8
+  assert cli.main(base + ["--seeds", "1", "--run-dir", str(tmp_path / "bad"),
+                          "--representation", f"{src}:5"]) == 2
+
+
+def prog_config(run_dir):
+  import json
+  return TD3Config.from_dict(json.load(open(f"{run_dir}/config.json"))["td3"])

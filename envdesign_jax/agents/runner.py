@@ -245,13 +245,15 @@ def get_program(robot: str, env_kwargs: dict | None, config: TD3Config,
   compile once.
 
   curriculum: {traced factor: Schedule or its text (curriculum.parse)} over env steps.
-  representation: ``RUN_DIR`` or ``RUN_DIR:SEED`` of a finished run: that run's trained actor
-  (condition 0, the given seed or its first), frozen and without its output layer, becomes the
-  input of the new agent (td3.frozen_representation).
+  representation: ``RUN_DIR[:SEED][@STEP]`` of a trained run: that run's actor (condition 0,
+  the given seed or its first, at checkpoint STEP or its latest), frozen and without its output
+  layer, becomes the input of the new agent (td3.frozen_representation); recorded pinned down
+  (resolve_representation).
   devices: the devices the seeds are spread over (default: all, see BatchedProgram).
   """
   from envdesign_jax import curriculum as curriculum_lib
   devices = list(jax.devices() if devices is None else devices)
+  representation = resolve_representation(representation) if representation else None
   specs = curriculum_specs(curriculum)
   key = (robot, json.dumps(env_kwargs or {}, sort_keys=True), config,
          json.dumps(specs, sort_keys=True), representation, tuple(d.id for d in devices))
@@ -266,22 +268,46 @@ def get_program(robot: str, env_kwargs: dict | None, config: TD3Config,
   return _PROGRAMS[key]
 
 
-def pretrained_representation(spec: str):
-  """The frozen representation phi(obs) of ``RUN_DIR[:SEED]`` (see get_program)."""
-  from envdesign_jax.agents.td3 import frozen_representation
-  run_dir, seed = spec, ""
-  head, sep, tail = spec.rpartition(":")
+def resolve_representation(spec: str) -> str:
+  """``RUN_DIR[:SEED][@STEP]`` pinned down as ``ABS_RUN_DIR:SEED@STEP`` (the seed defaults to
+  the run's first, the step to its latest checkpoint), the form a run records, so that a resume
+  or an evaluation rebuilds the same frozen representation."""
+  body, at, step = spec.rpartition("@") if "@" in spec else (spec, "", "")
+  run_dir, seed = body, ""
+  head, sep, tail = body.rpartition(":")
   if sep and tail.isdigit():
     run_dir, seed = head, tail
   if not os.path.isfile(os.path.join(run_dir, "config.json")):
     raise ValueError(f"representation {spec!r}: {run_dir!r} is not a run folder (no "
-                     "config.json); give RUN_DIR or RUN_DIR:SEED of a trained run")
-  td3, agent, record = load_policies(run_dir)
-  seeds = list(record["seeds"])
+                     "config.json); give RUN_DIR, RUN_DIR:SEED or RUN_DIR:SEED@STEP of a "
+                     "trained run")
+  with open(os.path.join(run_dir, "config.json")) as f:
+    seeds = list(json.load(f)["seeds"])
   s = int(seed) if seed else seeds[0]
   if s not in seeds:
     raise ValueError(f"representation {spec!r}: seed {s} is not in that run's seeds {seeds}")
-  actor = jax.tree.map(lambda x: np.asarray(x)[0, seeds.index(s)], agent.actor)
+  if at:
+    if not step.isdigit():
+      raise ValueError(f"representation {spec!r}: STEP after '@' must be a checkpoint number")
+    n = int(step)
+  else:
+    mngr = _manager(run_dir)
+    n = mngr.latest_step()
+    mngr.close()
+    if n is None:
+      raise ValueError(f"representation {spec!r}: {run_dir!r} has no checkpoint")
+  return f"{os.path.abspath(run_dir)}:{s}@{n}"
+
+
+def pretrained_representation(spec: str):
+  """The frozen representation phi(obs) of ``RUN_DIR[:SEED][@STEP]`` (see get_program)."""
+  from envdesign_jax.agents.td3 import frozen_representation
+  canonical = resolve_representation(spec)
+  body, _, step = canonical.rpartition("@")
+  run_dir, _, seed = body.rpartition(":")
+  td3, agent, record = load_policies(run_dir, int(step))
+  seeds = list(record["seeds"])
+  actor = jax.tree.map(lambda x: np.asarray(x)[0, seeds.index(int(seed))], agent.actor)
   return frozen_representation(td3.nets, actor)
 
 
@@ -307,7 +333,9 @@ def _to_saveable(tree) -> dict:
 
 
 def _abstract(tree) -> dict:
-  sh = jax.sharding.SingleDeviceSharding(jax.devices()[0])
+  # restored onto this process's first device (every process reads the whole tree); the
+  # caller lays it out for the program (BatchedProgram.place)
+  sh = jax.sharding.SingleDeviceSharding(jax.local_devices()[0])
   out = {}
   for i, x in enumerate(jax.tree.leaves(tree)):
     if _is_key(x):
@@ -465,10 +493,17 @@ def train_run(robot: str, config: TD3Config, seeds: Sequence[int] = (0,),
   if not seeds or len(set(seeds)) != len(seeds):
     raise ValueError(f"seeds must be distinct and at least one, got {seeds}")
   log = log or (lambda *_: None)
+  if representation:
+    representation = resolve_representation(representation)
   env, prog = get_program(robot, env_kwargs, config, curriculum, representation, devices)
   td3 = prog.td3
   conditions = [dict(c) for c in (conditions or [{}])]
   tp, ep, ap = condition_params(env, config, eval_kwargs, conditions)
+  clash = set(curriculum or {}) & ({k for c in conditions for k in c} | set(env_kwargs or {}))
+  if clash:
+    raise ValueError(f"factor(s) {sorted(clash)} are both scheduled by the curriculum and set by "
+                     "a condition or env option; the schedule would override them in training: "
+                     "set each factor one way")
   n_cond, n_seed = len(conditions), len(seeds)
   # padding seeds (only when the seeds do not split evenly over the devices): extra runs with
   # keys of their own, dropped from every output and from the checkpoints
@@ -489,8 +524,11 @@ def train_run(robot: str, config: TD3Config, seeds: Sequence[int] = (0,),
                 device=str(prog.devices[0].device_kind), n_devices=prog.n_devices)
   cfg_path = os.path.join(run_dir, "config.json")
   ckpt_dir = os.path.join(run_dir, "checkpoints")
-  if not resume and os.path.isdir(ckpt_dir):
+  if not resume and os.path.isdir(ckpt_dir) and jax.process_index() == 0:
     shutil.rmtree(ckpt_dir)
+  if not resume and jax.process_count() > 1:
+    from jax.experimental import multihost_utils
+    multihost_utils.sync_global_devices("envdesign_jax: checkpoints cleared")
   mngr = _manager(run_dir) if checkpoint else None
   try:
     latest = mngr.latest_step() if mngr is not None else None

@@ -26,12 +26,18 @@ for n in (1, 2, 4):
                     np.nan_to_num(df.critic_loss.to_numpy()).tolist(),
                     "log": logs[0], "state_shape": list(leaf.shape),
                     "state_devices": len(leaf.devices())}
-# resume of the 4-device run from its checkpoint at period 2 equals the uninterrupted run
-r = runner.train_run("probe:point_mass", cfg, seeds=[0, 1, 2], run_dir=f"{out_dir}/d4r",
-                     conditions=conds, segment_evals=2, devices=jax.devices(), max_periods=2,
-                     log=None)
-r = runner.train_run("probe:point_mass", cfg, seeds=[0, 1, 2], run_dir=f"{out_dir}/d4r",
-                     conditions=conds, segment_evals=2, devices=jax.devices(), log=None)
-df = r.curves.sort_values(["condition", "seed", "env_steps"])
-result["4_resumed"] = {"test_return": df.test_return.tolist()}
+# a run stopped after 2 periods on 4 devices (3 seeds + 1 padding) resumes on 2 devices
+# (3 seeds + 1 padding, laid out differently) and on 1 (no padding) with the same curves
+for n_resume in (2, 1):
+  d = f"{out_dir}/resume_to_{n_resume}"
+  runner.train_run("probe:point_mass", cfg, seeds=[0, 1, 2], run_dir=d, conditions=conds,
+                   segment_evals=2, devices=jax.devices(), max_periods=2, log=None)
+  logs = []
+  r = runner.train_run("probe:point_mass", cfg, seeds=[0, 1, 2], run_dir=d, conditions=conds,
+                       segment_evals=2, devices=jax.devices()[:n_resume], log=logs.append)
+  df = r.curves.sort_values(["condition", "seed", "env_steps"])
+  with open(f"{d}/timing.json") as f:
+    periods = json.load(f)["periods_this_call"]
+  result[f"resumed_on_{n_resume}"] = {"test_return": df.test_return.tolist(),
+                                      "log": "\n".join(logs), "periods_this_call": periods}
 print("RESULT " + json.dumps(result))
