@@ -30,6 +30,12 @@ How each check is made:
    "port + Bullet link lag" rows feed the port's pure observation/reward functions
    (`observation.*`, `reward.*`) with the link poses the originals actually read (see note A): they
    are an independent recomputation of the lag (note A) from the pure functions.
+   The `joint_positions` state feature (a study factor; the originals have no such feature): each
+   actuated joint's point minus the torso COM from the port's feature function, against
+   PyBullet's own link frames (`getLinkState(..., computeForwardKinematics=1)`, the child link's
+   frame origin, minus the torso COM) on the same 200 next states, both by fresh forward
+   kinematics (1e-4 m). The env reads these points one substep late like every link pose (note A);
+   that lag is the one the link-lag rows check, not re-checked for this feature.
 3. **Reward / done**: the same runs give the port's five reward terms and terminated flag, compared
    with the original's `env.rewards` and `done` (1e-4, done exactly).
 4. **Initial states**: 1000 resets of the original (`env.reset`, seed 0) and 1000 of the port
