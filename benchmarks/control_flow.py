@@ -22,6 +22,8 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from machine import emit  # noqa: E402
 
 
 def count(jaxpr, mult=1, out=None):
@@ -58,6 +60,7 @@ def count(jaxpr, mult=1, out=None):
 def step_counts(robot: str, seeds: int):
   import jax
   import jax.numpy as jnp
+  from mujoco import mjx
   from envdesign_jax.agents import runner
   from envdesign_jax.agents.td3 import TD3Config
   import envdesign_jax as E
@@ -68,7 +71,7 @@ def step_counts(robot: str, seeds: int):
                   buffer_size=1000)
   _, prog = runner.get_program(robot, None, cfg)
   td3 = prog.td3
-  tp, ep, ap = runner.condition_params(env, cfg, None, None)
+  tp, _, ap = runner.condition_params(env, cfg, None, None)
   keys = jnp.stack([jax.random.PRNGKey(s) for s in range(seeds)])
   state = prog.template(keys, tp)
   ap0 = jax.tree.map(lambda x: x[0], ap)
@@ -82,7 +85,7 @@ def step_counts(robot: str, seeds: int):
     return jax.vmap(lambda s: env.step_state(params, s, jnp.zeros(env.action_size)))(s)
 
   def physics_step(d):
-    return jax.vmap(lambda d: __import__("mujoco").mjx.step(env.model.mx, d))(d)
+    return jax.vmap(lambda d: mjx.step(env.model.mx, d))(d)
 
   out = {}
   out["training step (1 of 2 agent steps, actor every 2nd)"] = {
@@ -110,11 +113,7 @@ def main(argv=None) -> int:
           f"{c.get('loop iterations (scan)', 0):.1f} | "
           f"{c.get('loop iterations (while_loop, dynamic: counted once)', 0):.0f} | "
           f"{c.get('conditionals (cond)', 0):.1f} |")
-      print(lines[-1], flush=True)
-  text = "\n".join(lines) + "\n"
-  if a.out:
-    with open(a.out, "w") as f:
-      f.write(text)
+  emit(lines, a.out)
   return 0
 
 

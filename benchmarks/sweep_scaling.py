@@ -16,7 +16,7 @@ import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from machine import machine_name  # noqa: E402
+from machine import emit, machine_name  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -61,11 +61,7 @@ def main(argv=None) -> int:
     lines.append(f"| {r['devices']} | {r['wall_s']:.1f} | {r['rate']:.0f} | "
                  f"{r['rate'] / base['rate']:.2f} | {r['compile_s']:.0f} | {r['final']:.1f} |")
   lines += ["", "Split: " + rows[-1]["split"]]
-  text = "\n".join(lines) + "\n"
-  print(text)
-  if a.out:
-    with open(a.out, "w") as f:
-      f.write(text)
+  emit(lines, a.out)
   return 0
 
 

@@ -26,7 +26,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from machine import machine_name  # noqa: E402
+from machine import emit, machine_name  # noqa: E402
 
 
 def _median_time(fn, repeats: int) -> float:
@@ -137,16 +137,21 @@ def main(argv=None) -> int:
   log = lambda s: print(s, file=sys.stderr, flush=True)
 
   results = []
+  machine = machine_name()
+
+  def save_json():
+    if a.json:
+      import json
+      with open(a.json, "w") as f:
+        json.dump({"machine": machine, "xla_flags": os.environ.get("XLA_FLAGS", ""),
+                   "results": results}, f, indent=1)
+
   for robot in a.robots.split(","):
     for n in seeds:
       results.append(bench_robot(robot.strip(), n, steps, a.repeats, hidden, a.buffer_size,
                                  a.eval_episodes, log))
-      if a.json:                                   # row by row: a cut-off run keeps its rows
-        import json
-        with open(a.json, "w") as f:
-          json.dump({"xla_flags": os.environ.get("XLA_FLAGS", ""), "results": results}, f)
+      save_json()                                  # row by row: a cut-off run keeps its rows
 
-  machine = machine_name()
   lines = [
       f"## TD3 training throughput on {machine}",
       "",
@@ -177,16 +182,7 @@ def main(argv=None) -> int:
         f"The goal of one 10-minute device command needs < 500 us per training step; "
         f"measured {r['learn_step_s'] * 1e6:.0f} us.",
     ]
-  text = "\n".join(lines) + "\n"
-  print(text)
-  if a.json:
-    import json
-    with open(a.json, "w") as f:
-      json.dump({"machine": machine, "xla_flags": os.environ.get("XLA_FLAGS", ""),
-                 "results": results}, f, indent=1)
-  if a.out:
-    with open(a.out, "w") as f:
-      f.write(text)
+  emit(lines, a.out)
   return 0
 
 

@@ -210,9 +210,9 @@ class BatchedProgram:
     return time.time() - t
 
   def chunk(self, state, period: int, tp, ep, ap):
+    """One period. Over several hosts, pass tp/ep/ap laid out once by ``place(t, replicated)``
+    (train_run does); on one host JAX moves them to the mesh itself."""
     f = self._compiled.get(self._signature((state, tp, ep, ap)), self._chunk)
-    if self.n_devices > 1:
-      tp, ep, ap = (self.place(t, self.replicated) for t in (tp, ep, ap))
     return f(state, jnp.int32(period), tp, ep, ap)
 
 
@@ -299,10 +299,10 @@ def resolve_representation(spec: str) -> str:
   return f"{os.path.abspath(run_dir)}:{s}@{n}"
 
 
-def pretrained_representation(spec: str):
-  """The frozen representation phi(obs) of ``RUN_DIR[:SEED][@STEP]`` (see get_program)."""
+def pretrained_representation(canonical: str):
+  """The frozen representation phi(obs) of ``ABS_RUN_DIR:SEED@STEP`` (resolve_representation's
+  form, which get_program passes)."""
   from envdesign_jax.agents.td3 import frozen_representation
-  canonical = resolve_representation(spec)
   body, _, step = canonical.rpartition("@")
   run_dir, _, seed = body.rpartition(":")
   td3, agent, record = load_policies(run_dir, int(step))
@@ -498,7 +498,8 @@ def train_run(robot: str, config: TD3Config, seeds: Sequence[int] = (0,),
   env, prog = get_program(robot, env_kwargs, config, curriculum, representation, devices)
   td3 = prog.td3
   conditions = [dict(c) for c in (conditions or [{}])]
-  tp, ep, ap = condition_params(env, config, eval_kwargs, conditions)
+  tp, ep, ap = (prog.place(t, prog.replicated)
+                for t in condition_params(env, config, eval_kwargs, conditions))
   clash = set(curriculum or {}) & ({k for c in conditions for k in c} | set(env_kwargs or {}))
   if clash:
     raise ValueError(f"factor(s) {sorted(clash)} are both scheduled by the curriculum and set by "

@@ -6,20 +6,6 @@
 source experiments/gpu/common.sh
 TT="python3 benchmarks/train_throughput.py --steps 300 --jax-cache /tmp/jaxcache"
 F="python3 -m envdesign_jax.train --small --robot hopper --seeds 2 --no-resume"
-factor_runs() {   # $1: extra args for every run (--max-periods 0: compile only), $2: log suffix
-  $F $1 --no-checkpoint-buffer --run-dir $W/runs/f_traced --condition kappa=0 \
-     --condition kappa=0.5 --condition survival_bonus=5,eval_survival_bonus=0 \
-     --condition torque_scale=0.75 --condition infinite_bootstrap=true > $W/logs/f_traced$2.log 2>&1 &
-  F="$F --no-checkpoint"
-  $F $1 --no-contacts --run-dir $W/runs/f_no_contacts > $W/logs/f_no_contacts$2.log 2>&1 &
-  $F $1 --joint-positions --run-dir $W/runs/f_joint_positions > $W/logs/f_joint_positions$2.log 2>&1 &
-  $F $1 --phase --phase-period 0.6 --run-dir $W/runs/f_phase > $W/logs/f_phase$2.log 2>&1 &
-  $F $1 --action-repeat 2 --run-dir $W/runs/f_action_repeat > $W/logs/f_action_repeat$2.log 2>&1 &
-  $F $1 --control pd --expl-noise 0.2 --run-dir $W/runs/f_pd > $W/logs/f_pd$2.log 2>&1 &
-  $F $1 --curriculum kappa=step:0.3:0:10000 --curriculum torque_scale=linear:1.5:1:2000:16000 \
-     --run-dir $W/runs/f_curriculum > $W/logs/f_curriculum$2.log 2>&1 &
-  F="${F% --no-checkpoint}"
-}
 t0=$(date +%s); stamp() { echo "[$(( $(date +%s) - t0 )) s] $*" | tee -a $OUT/session.log; }
 stamp compile
 for v in default cb; do
@@ -27,7 +13,7 @@ for v in default cb; do
   for n in 1 10 100; do XLA_FLAGS="$f" $TT --robots hopper --seeds $n --repeats 1 > $W/logs/warm_${v}_$n.log 2>&1 & done
   [ $v = cb ] && for r in walker2d halfcheetah ant humanoid; do XLA_FLAGS="$f" $TT --robots $r --seeds 10 --repeats 1 > $W/logs/warm_${v}_$r.log 2>&1 & done
 done
-XLA_FLAGS="$CB_FLAGS" factor_runs "--max-periods 0" _warm
+XLA_FLAGS="$CB_FLAGS" factor_runs "$F" "--max-periods 0" _warm
 wait
 stamp time
 for v in default cb; do
@@ -38,8 +24,8 @@ done
 XLA_FLAGS="$CB_FLAGS" $TT --robots walker2d,halfcheetah,ant,humanoid --seeds 10 --repeats 3 --json $OUT/tt_others_cb.json >> $OUT/session.log 2>&1
 stamp "others cb"
 stamp factors
-XLA_FLAGS="$CB_FLAGS" factor_runs "" ""
+XLA_FLAGS="$CB_FLAGS" factor_runs "$F" "" ""
 wait
-$F --no-checkpoint --representation $W/runs/f_traced:0 --run-dir $W/runs/f_representation > $W/logs/f_representation.log 2>&1
+XLA_FLAGS="$CB_FLAGS" representation_run "$F"
 stamp done
 bash experiments/gpu/collect.sh > /dev/null 2>&1
