@@ -89,11 +89,15 @@ def bench_robot(robot: str, n_seeds: int, steps: int, repeats: int, hidden, buff
   f = f.lower(s0).compile()
   eval_compile_s = time.perf_counter() - t
   eval_step_s = _median_time(lambda: f(s0), repeats) / steps
+  stats = jax.devices()[0].memory_stats() or {}
   out = dict(robot=robot, seeds=n_seeds, learn_step_s=learn_s, random_step_s=random_s,
-             eval_step_s=eval_step_s, compile_s=compile_s + eval_compile_s, init_s=init_s)
+             eval_step_s=eval_step_s, compile_s=compile_s + eval_compile_s, init_s=init_s,
+             state_bytes=sum(x.nbytes for x in jax.tree.leaves(box["state"])),
+             peak_bytes=stats.get("peak_bytes_in_use"))
   log(f"{robot:12s} {n_seeds:4d} seeds: training step {learn_s * 1e6:9.0f} us, start-phase "
       f"step {random_s * 1e6:9.0f} us, test step ({n_env} episodes) {eval_step_s * 1e6:9.0f} us "
-      f"| compile {out['compile_s']:.0f} s")
+      f"| compile {out['compile_s']:.0f} s | state {out['state_bytes'] / 2**30:.2f} GiB, peak "
+      f"{(out['peak_bytes'] or 0) / 2**30:.2f} GiB")
   return out
 
 
