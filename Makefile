@@ -35,7 +35,7 @@ assets: $(STAMP)
 	$(BIN)/python tools/build_assets.py
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/env_throughput.py
+	$(BIN)/python -m benchmarks.env_throughput
 
 clean:
 	rm -rf $(VENV) .pytest_cache

@@ -7,23 +7,21 @@ buffer), and every primitive left after fusion is at least one kernel launch. So
 below (per executed agent step, loops unrolled by their trip counts) bound the launch-bound cost
 of a step from below: syncs x (device-to-host round trip) + kernels x (launch gap).
 
-    python benchmarks/control_flow.py --robots hopper,humanoid [--out FILE]
+    python -m benchmarks.control_flow --robots hopper,humanoid [--out FILE]
 
 The training step is the body of the training loop: the loop's own trip (one per two agent
-steps) is not in its counts. ``jaxpr equations`` counts primitives before XLA's fusion (an upper bound on kernels, not the
-kernel count); ``while``/``cond`` are the executions per agent step. A ``while_loop`` whose trip
-count is data-dependent is counted once per execution with the body counted once (``dynamic``).
+steps) is not in its counts. ``jaxpr equations`` counts primitives before XLA's fusion (an
+upper bound on kernels, not the kernel count); ``while``/``cond`` are the executions per agent
+step. A ``while_loop`` whose trip count is data-dependent is counted once per execution with the
+body counted once (``dynamic``).
 """
 from __future__ import annotations
 
 import argparse
 import collections
-import os
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from machine import emit  # noqa: E402
+from benchmarks.machine import emit
 
 
 def count(jaxpr, mult=1, out=None):
@@ -61,9 +59,10 @@ def step_counts(robot: str, seeds: int):
   import jax
   import jax.numpy as jnp
   from mujoco import mjx
-  from envdesign_jax.agents import runner
-  from envdesign_jax.agents.td3 import TD3Config
+
   import envdesign_jax as E
+  from envdesign_jax import run as runner
+  from envdesign_jax.td3 import TD3Config
 
   env = E.make(robot)
   params = env.default_params

@@ -6,8 +6,8 @@ source benchmarks/device_setup.sh
 export JAX_COMPILATION_CACHE_DIR=/tmp/jaxcache JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS=0
 export XLA_PYTHON_CLIENT_MEM_FRACTION=0.15
 for r in hopper walker2d halfcheetah ant humanoid; do
-  python3 benchmarks/env_throughput.py --robots $r --steps 100 --repeats 1 --out /tmp/warm_$r.md > /tmp/warm_$r.log 2>&1 &
+  python3 -m benchmarks.env_throughput --robots $r --steps 100 --repeats 1 --out /tmp/warm_$r.md > /tmp/warm_$r.log 2>&1 &
 done
 wait
 unset XLA_PYTHON_CLIENT_MEM_FRACTION
-python3 benchmarks/env_throughput.py --steps 100 --repeats 3 --out $OUT/env_gpu.md 2>&1
+python3 -m benchmarks.env_throughput --steps 100 --repeats 3 --out $OUT/env_gpu.md 2>&1

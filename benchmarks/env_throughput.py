@@ -1,7 +1,7 @@
 """Control steps per second of the MJX ports (random actions, one jitted scan of env steps),
 per robot and batch size, and on the CPU the PyBullet original's steps per second beside it.
 
-    python benchmarks/env_throughput.py [--robots hopper,ant] [--batches 1,16,1024,8192]
+    python -m benchmarks.env_throughput [--robots hopper,ant] [--batches 1,16,1024,8192]
         [--steps 100] [--repeats 3] [--bullet-steps 2000] [--out results.md]
 
 Each figure is the median over --repeats timed calls of a compiled scan of --steps env steps
@@ -10,8 +10,6 @@ Each figure is the median over --repeats timed calls of a compiled scan of --ste
 from __future__ import annotations
 
 import argparse
-import os
-import sys
 import statistics
 import time
 
@@ -20,9 +18,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import envdesign_jax as E
-
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from machine import machine_name  # noqa: E402
+from benchmarks.machine import machine_name
 
 
 def mjx_steps_per_second(robot: str, batch: int, steps: int, repeats: int):
@@ -52,7 +48,7 @@ def mjx_steps_per_second(robot: str, batch: int, steps: int, repeats: int):
 
 
 def bullet_steps_per_second(robot: str, steps: int) -> float:
-  from envdesign_jax.bullet import load_original
+  from envdesign_jax.parity.bridge import load_original
   env = load_original(robot)
   rng = np.random.default_rng(0)
   env.reset()
@@ -65,21 +61,24 @@ def bullet_steps_per_second(robot: str, steps: int) -> float:
 
 
 def main():
-  ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+  ap = argparse.ArgumentParser(description=__doc__,
+                               formatter_class=argparse.RawDescriptionHelpFormatter)
   ap.add_argument("--robots", default="hopper,walker2d,halfcheetah,ant,humanoid")
   ap.add_argument("--batches", default="1,16,1024,8192")
   ap.add_argument("--steps", type=int, default=100)
   ap.add_argument("--repeats", type=int, default=3)
   ap.add_argument("--bullet-steps", type=int, default=2000,
                   help="PyBullet original steps to time (CPU only; 0 to skip)")
-  ap.add_argument("--out", default=None, help="write the markdown table to this file (rewritten after each robot)")
+  ap.add_argument("--out", default=None,
+                  help="write the markdown table to this file (rewritten after each robot)")
   args = ap.parse_args()
   robots = args.robots.split(",")
   batches = [int(b) for b in args.batches.split(",")]
   on_cpu = jax.devices()[0].platform == "cpu"
   dev = machine_name()
   lines = [f"### env_throughput on {dev}", "",
-           f"jax {jax.__version__}; {args.steps} env steps per timed scan; median of {args.repeats}; "
+           f"jax {jax.__version__}; {args.steps} env steps per timed scan; median of "
+           f"{args.repeats}; "
            "steps/s = env (control) steps per second summed over the batch, 4 substeps each.", "",
            "| robot | " + " | ".join(f"batch {b}" for b in batches) +
            (" | PyBullet original (1 env) |" if on_cpu and args.bullet_steps else " |"),

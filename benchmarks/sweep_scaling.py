@@ -1,7 +1,7 @@
 """The same sweep on one device and on every device: wall time and agent steps/s side by side
-(issue 6). Runs ``runner.train_run`` twice in one process (compiles excluded from the rates).
+(issue 6). Runs ``run.train_run`` twice in one process (compiles excluded from the rates).
 
-    python benchmarks/sweep_scaling.py --robot hopper --seeds 32 --steps 20000 --out FILE
+    python -m benchmarks.sweep_scaling --robot hopper --seeds 32 --steps 20000 --out FILE
 
 On a CPU, ``XLA_FLAGS=--xla_force_host_platform_device_count=4`` gives 4 virtual devices that
 share the same cores: a check that the script runs, not a speed-up.
@@ -14,9 +14,7 @@ import os
 import sys
 import tempfile
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from machine import emit, machine_name  # noqa: E402
+from benchmarks.machine import emit, machine_name
 
 
 def main(argv=None) -> int:
@@ -32,8 +30,9 @@ def main(argv=None) -> int:
   a = p.parse_args(argv)
 
   import jax
-  from envdesign_jax.agents import runner
-  from envdesign_jax.agents.td3 import TD3Config
+
+  from envdesign_jax import run as runner
+  from envdesign_jax.td3 import TD3Config
   cfg = TD3Config(total_steps=a.steps, start_steps=min(a.eval_every, a.steps),
                   eval_every=a.eval_every, eval_episodes=5,
                   hidden_sizes=tuple(int(h) for h in a.hidden.split(",")))
@@ -53,7 +52,8 @@ def main(argv=None) -> int:
     print(rows[-1], flush=True)
   base = rows[0]
   lines = [f"## Sweep scaling on {machine_name()} ({len(jax.devices())} devices)", "",
-           f"`benchmarks/sweep_scaling.py --robot {a.robot} --seeds {a.seeds} --steps {a.steps}`"
+           f"`python -m benchmarks.sweep_scaling --robot {a.robot} --seeds {a.seeds} "
+           f"--steps {a.steps}`"
            f"; jax {jax.__version__}; compile excluded.", "",
            "| devices | training wall (s) | agent steps/s (all runs) | speed-up | compile (s) | "
            "mean final test return |", "|---:|---:|---:|---:|---:|---:|"]

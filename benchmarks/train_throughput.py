@@ -2,14 +2,14 @@
 
 A training step is one env step plus one gradient iteration (critic every step, actor and
 targets every second) for every seed together: one agent step of the vmapped training program,
-exactly the code a run executes (``TD3.run_chunk``), timed over whole evaluation periods whose
+exactly the code a run executes (``TD3.run_period``), timed over whole evaluation periods whose
 evaluation is cut to one step. Also timed: a start-phase step (random actions, no update) and a
 test-episode step (10 episodes per seed, batched). From these, the wall time of the study's
 10-seed x 1M-step Hopper condition (25k start steps, 10 test episodes every 5000 steps, counted
 as if every test episode lasted the full 1000 steps: an upper bound) is estimated.
 
-    python benchmarks/train_throughput.py --out benchmarks/RESULTS_cpu.md            # CPU: small
-    python benchmarks/train_throughput.py --robots hopper,walker2d,halfcheetah,ant,humanoid \\
+    python -m benchmarks.train_throughput --out benchmarks/RESULTS_cpu.md            # CPU: small
+    python -m benchmarks.train_throughput --robots hopper,walker2d,halfcheetah,ant,humanoid \\
         --seeds 1,10,100 --steps 1000 --out benchmarks/RESULTS.md                      # a GPU
 
 Medians over ``--repeats`` timed periods after a warm-up; compile times are reported apart.
@@ -24,9 +24,7 @@ import statistics
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from machine import emit, machine_name  # noqa: E402
+from benchmarks.machine import emit, machine_name
 
 
 def _median_time(fn, repeats: int) -> float:
@@ -44,8 +42,9 @@ def bench_robot(robot: str, n_seeds: int, steps: int, repeats: int, hidden, buff
   """Returns a dict of timings (seconds) for ``n_seeds`` seeds of ``robot``."""
   import jax
   import jax.numpy as jnp
-  from envdesign_jax.agents import runner
-  from envdesign_jax.agents.td3 import TD3Config
+
+  from envdesign_jax import run as runner
+  from envdesign_jax.td3 import TD3Config
 
   # Period 0 is all start phase, periods >= 1 all learning; evaluation cut to one step.
   cfg = TD3Config(total_steps=3 * steps, start_steps=steps, eval_every=steps, eval_episodes=1,
@@ -63,7 +62,7 @@ def bench_robot(robot: str, n_seeds: int, steps: int, repeats: int, hidden, buff
 
   def period(i):
     def run():
-      box["state"], m = prog.chunk(box["state"], i, tp, ep, ap)
+      box["state"], m = prog.period(box["state"], i, tp, ep, ap)
       return m
     return run
 

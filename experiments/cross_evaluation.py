@@ -8,6 +8,9 @@ a survival bonus, tested without; trained at one torque limit, tested at others.
         --train 0,0.5,1 --test 0,0.2,0.4,0.6,0.8,1 --seeds 10 --full
     python experiments/cross_evaluation.py              # a small CPU run of the above (minutes)
 
+The run size is a preset of envdesign_jax.td3.PRESETS (``small`` unless ``--full``; ``--steps``
+and ``--seeds`` override it).
+
 All training values x seeds train in ONE jitted program (the factor is traced); the trained
 policies are then evaluated, again in one program per test value. Writes under --out:
 the run folder (curves.csv, curves.png, checkpoints), cross_eval.csv (one row per train value,
@@ -17,11 +20,18 @@ each headed by the command, commit and device that made it.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import subprocess
 import sys
 
+import jax
 import numpy as np
+import pandas as pd
+
+from envdesign_jax import run as run_lib
+from envdesign_jax.run.programs import env_label
+from envdesign_jax.td3 import PRESETS
 
 
 def _floats(text):
@@ -39,16 +49,13 @@ def _commit() -> str:
 def run(robot, factor, train_values, test_values, seeds, config, out, n_episodes=10,
         env_kwargs=None, log=print):
   """Trains every train value x seed in one program, then tests on every test value.
-  Returns (DataFrame of every test, markdown table)."""
-  import jax
-  import pandas as pd
-  from envdesign_jax.agents import runner
-
+  ``robot``: a robot name or an Env object. Returns (DataFrame of every test, markdown table)."""
   conditions = [{factor: v} for v in train_values]
-  runner.train_run(robot, config, seeds=seeds, run_dir=out, env_kwargs=env_kwargs,
-                   conditions=conditions, log=log)
-  frames = [runner.evaluate_run(out, n_episodes=n_episodes, **{factor: v}).assign(test_value=v)
-            for v in test_values]
+  run_lib.train_run(robot, config, seeds=seeds, run_dir=out, env_kwargs=env_kwargs,
+                    conditions=conditions, log=log)
+  env = None if isinstance(robot, str) else robot
+  frames = [run_lib.evaluate_run(out, n_episodes=n_episodes, env=env, **{factor: v})
+            .assign(test_value=v) for v in test_values]
   df = pd.concat(frames, ignore_index=True).rename(columns={factor: "test_" + factor})
   df["train_value"] = [float(c.split("=")[1]) if "=" in str(c) else np.nan for c in df.condition]
   table = df.groupby(["train_value", "test_value"]).test_return.agg(["mean", "std"]).reset_index()
@@ -62,8 +69,8 @@ def run(robot, factor, train_values, test_values, seeds, config, out, n_episodes
     lines.append(f"| {tv:g} | " + " | ".join(cells) + " |")
   dev = jax.devices()[0]
   stamp = (f"Made by `{' '.join(sys.argv)}` at commit {_commit()} on {dev.platform} "
-           f"({dev.device_kind}); robot {robot}, seeds {list(seeds)}, {config.total_steps} env "
-           f"steps, {n_episodes} test episodes per policy and value.")
+           f"({dev.device_kind}); robot {env_label(robot)}, seeds {list(seeds)}, "
+           f"{config.total_steps} env steps, {n_episodes} test episodes per policy and value.")
   md = f"# Cross-evaluation over {factor}\n\n{stamp}\n\nTest return, mean ± std over seeds.\n\n" + \
        "\n".join(lines) + "\n"
   df.to_csv(os.path.join(out, "cross_eval.csv"), index=False)
@@ -73,27 +80,25 @@ def run(robot, factor, train_values, test_values, seeds, config, out, n_episodes
 
 
 def main(argv=None):
-  ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+  ap = argparse.ArgumentParser(description=__doc__,
+                               formatter_class=argparse.RawDescriptionHelpFormatter)
   ap.add_argument("--robot", default="hopper")
   ap.add_argument("--factor", default="kappa", help="a traced env factor (EnvParams field)")
   ap.add_argument("--train", default="0,1", help="comma-separated training values")
   ap.add_argument("--test", default="0,0.5,1", help="comma-separated test values")
-  ap.add_argument("--seeds", type=int, default=2)
+  ap.add_argument("--seeds", type=int, default=None, help="seeds (default: the preset's)")
   ap.add_argument("--episodes", type=int, default=5, help="test episodes per policy and value")
   ap.add_argument("--full", action="store_true", help="the study's settings (GPU)")
-  ap.add_argument("--steps", type=int, default=None)
+  ap.add_argument("--steps", type=int, default=None, help="env steps (default: the preset's)")
   ap.add_argument("--out", default=None)
   args = ap.parse_args(argv)
-  from envdesign_jax.agents.td3 import TD3Config
-  if args.full:
-    config = TD3Config(total_steps=args.steps or 1_000_000)
-  else:
-    steps = args.steps or 20_000
-    config = TD3Config(total_steps=steps, start_steps=min(2_000, steps // 4), eval_every=steps // 5,
-                       eval_episodes=3, hidden_sizes=(64, 64))
-  out = args.out or os.path.join("results", f"cross_eval_{args.robot.replace(':', '_')}_{args.factor}")
+  preset = PRESETS["full" if args.full else "small"]
+  config = preset.config
+  if args.steps:
+    config = dataclasses.replace(config, total_steps=args.steps)
+  out = args.out or os.path.join("results", f"cross_eval_{args.robot}_{args.factor}")
   _, md = run(args.robot, args.factor, _floats(args.train), _floats(args.test),
-              list(range(args.seeds)), config, out, n_episodes=args.episodes)
+              list(range(args.seeds or preset.seeds)), config, out, n_episodes=args.episodes)
   print(md)
   return 0
 

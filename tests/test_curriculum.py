@@ -1,4 +1,5 @@
-"""Curricula: scheduled values at given env steps, and a schedule acting inside a TD3 run."""
+"""Curricula: scheduled values at given env steps, and a schedule acting inside a TD3 run
+(the command line's --curriculum: tests/cli/test_train.py)."""
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -6,8 +7,8 @@ import pytest
 
 import envdesign_jax as E
 from envdesign_jax import curriculum as C
-from envdesign_jax.agents import probe_envs
-from envdesign_jax.agents import td3 as td3_lib
+from envdesign_jax import td3 as td3_lib
+from tests.helpers import toy_envs
 
 
 def test_step_and_linear_schedules_give_the_scheduled_values():
@@ -34,7 +35,7 @@ def test_apply_sets_factors_and_rejects_unknown_ones():
 def test_schedule_acts_inside_the_training_program():
   """One-step episodes paying params.reward: with reward scheduled 1 -> 3 at env step 400, the
   training episodes' mean return is 1 in the first 400 steps and 3 after."""
-  env = probe_envs.ConstantReward()
+  env = toy_envs.ConstantReward()
   cfg = td3_lib.TD3Config(total_steps=800, start_steps=200, eval_every=400, eval_episodes=1,
                           hidden_sizes=(8,), batch_size=8)
   train = td3_lib.make_train(cfg, env, curriculum={"reward": C.step_schedule(1.0, 3.0, at=400)})
@@ -58,21 +59,3 @@ def test_schedule_text_round_trip_and_errors():
     C.parse("step:1:0")
   with pytest.raises(ValueError, match="must be a number"):
     C.parse("step:1:zero:5")
-
-
-def test_curriculum_from_the_command_line(tmp_path):
-  """--curriculum reaches the training program (train_return follows the schedule) and is
-  recorded; a factor both scheduled and set by a condition is refused."""
-  import json
-  from envdesign_jax import train as cli
-  base = ["--robot", "probe:constant", "--steps", "800", "--start-steps", "200", "--eval-every",
-          "400", "--eval-episodes", "1", "--hidden", "8", "--batch-size", "8", "--seeds", "1",
-          "--no-checkpoint", "--jax-cache", ""]
-  run = str(tmp_path / "cur")
-  assert cli.main(base + ["--curriculum", "reward=step:1:3:400", "--run-dir", run]) == 0
-  import pandas as pd
-  df = pd.read_csv(f"{run}/curves.csv")
-  np.testing.assert_allclose(df.train_return.to_numpy()[1:], [1.0, 3.0], atol=1e-6)
-  assert json.load(open(f"{run}/config.json"))["curriculum"] == {"reward": "step:1.0:3.0:400.0"}
-  assert cli.main(base + ["--curriculum", "reward=step:1:3:400", "--condition", "reward=2",
-                          "--run-dir", str(tmp_path / "clash")]) == 2

@@ -1,8 +1,10 @@
-"""The cross-evaluation experiment end to end, on the fast point-mass probe env."""
+"""The cross-evaluation experiment end to end, on the fast point-mass toy env."""
 import importlib.util
 import os
 
 import numpy as np
+
+from tests.helpers.runs import POINT_MASS, RUN_CFG
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -16,11 +18,9 @@ def _load():
 
 
 def test_cross_evaluation_table(tmp_path):
-  from envdesign_jax.agents.td3 import TD3Config
   ce = _load()
-  cfg = TD3Config(total_steps=800, start_steps=200, eval_every=200, eval_episodes=2,
-                  hidden_sizes=(16, 16))
-  df, md = ce.run("probe:point_mass", "action_scale", [1.0, 0.5], [1.0, 0.25], [0, 1], cfg,
+  cfg = RUN_CFG                                     # the runner tests' program, compiled once
+  df, md = ce.run(POINT_MASS, "action_scale", [1.0, 0.5], [1.0, 0.25], [0, 1], cfg,
                   str(tmp_path / "ce"), n_episodes=2, log=None)
   assert len(df) == 2 * 2 * 2                       # train values x seeds x test values
   assert set(df.train_value) == {1.0, 0.5} and set(df.test_value) == {1.0, 0.25}

@@ -1,10 +1,5 @@
-"""The agents: TD3 (networks, losses, update, the jitted training program), the JAX replay
-buffer, the host runner (run folders, checkpoints, resume) and probe envs with known answers."""
-from envdesign_jax.agents.runner import evaluate_run, load_policies, train_run
-from envdesign_jax.agents.td3 import (AgentParams, AgentState, Networks, RunnerState, TD3,
-                                      TD3Config, TrainOutput, actor_update, agent_params,
-                                      critic_update, make_train, td3_target, update)
+"""Compatibility only, to be removed: the agent moved to envdesign_jax.td3 (and the host runner
+to envdesign_jax.run). ``from envdesign_jax.agents import td3`` keeps working meanwhile."""
+from envdesign_jax import td3
 
-__all__ = ["AgentParams", "AgentState", "Networks", "RunnerState", "TD3", "TD3Config",
-           "TrainOutput", "actor_update", "agent_params", "critic_update", "evaluate_run",
-           "load_policies", "make_train", "td3_target", "train_run", "update"]
+__all__ = ["td3"]

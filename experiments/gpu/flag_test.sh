@@ -8,13 +8,13 @@ args="--robots hopper --steps 300 --jax-cache /tmp/jaxcache"
 for v in default cb; do
   f=""; [ $v = cb ] && f="$CB_FLAGS"
   for n in ${FLAG_SEEDS:-1 10 100}; do
-    XLA_FLAGS="$f" python3 benchmarks/train_throughput.py $args --seeds $n --repeats 1 > $W/logs/warm_${v}_$n.log 2>&1 &
+    XLA_FLAGS="$f" python3 -m benchmarks.train_throughput $args --seeds $n --repeats 1 > $W/logs/warm_${v}_$n.log 2>&1 &
   done
 done
 wait
 for v in default cb; do
   f=""; [ $v = cb ] && f="$CB_FLAGS"
-  XLA_FLAGS="$f" python3 benchmarks/train_throughput.py $args --seeds 10 --repeats 3 --json $OUT/flags_$v.json 2>&1 | tee $W/logs/flags_$v.log
+  XLA_FLAGS="$f" python3 -m benchmarks.train_throughput $args --seeds 10 --repeats 3 --json $OUT/flags_$v.json 2>&1 | tee $W/logs/flags_$v.log
 done
 python3 - <<'PY'
 import json, os
@@ -27,4 +27,4 @@ if not os.environ.get("FLAG_SEEDS"):
 open("/tmp/gpu/best_name", "w").write(best)
 PY
 [ -n "$FLAG_SEEDS" ] && exit 0
-XLA_FLAGS="$(cat $W/best_flags)" python3 benchmarks/train_throughput.py $args --seeds 1,100 --repeats 3 --json $OUT/flags_$(cat $W/best_name)_1_100.json 2>&1 | tee $W/logs/flags_1_100.log
+XLA_FLAGS="$(cat $W/best_flags)" python3 -m benchmarks.train_throughput $args --seeds 1,100 --repeats 3 --json $OUT/flags_$(cat $W/best_name)_1_100.json 2>&1 | tee $W/logs/flags_1_100.log

@@ -4,7 +4,7 @@
 # and one short training run per environment-design factor; (2) times the throughput programs
 # one at a time, alone on the GPU; (3) runs the factor runs together (cache hits); (4) packs all.
 source experiments/gpu/common.sh
-TT="python3 benchmarks/train_throughput.py --steps 300 --jax-cache /tmp/jaxcache"
+TT="python3 -m benchmarks.train_throughput --steps 300 --jax-cache /tmp/jaxcache"
 F="python3 -m envdesign_jax.train --small --robot hopper --seeds 2 --no-resume"
 t0=$(date +%s); stamp() { echo "[$(( $(date +%s) - t0 )) s] $*" | tee -a $OUT/session.log; }
 stamp compile

@@ -10,15 +10,15 @@ import sys
 
 import numpy as np
 
-HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def test_results_do_not_depend_on_the_number_of_devices(tmp_path):
   env = dict(os.environ)
   env["XLA_FLAGS"] = (env.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=4")
   env["JAX_PLATFORMS"] = "cpu"
-  p = subprocess.run([sys.executable, os.path.join(HERE, "helpers", "sharded_sweep.py"),
-                      str(tmp_path)], env=env, capture_output=True, text=True, timeout=1200)
+  p = subprocess.run([sys.executable, "-m", "tests.helpers.sharded_sweep", str(tmp_path)],
+                     env=env, cwd=ROOT, capture_output=True, text=True, timeout=1200)
   assert p.returncode == 0, p.stderr[-3000:]
   line = [ln for ln in p.stdout.splitlines() if ln.startswith("RESULT ")][-1]
   r = json.loads(line[len("RESULT "):])

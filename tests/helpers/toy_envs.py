@@ -1,8 +1,7 @@
-"""Tiny pure-JAX envs with known answers, for testing the agent (same interface as env.py).
-
-Each env has ``observation_size``, ``action_size``, ``default_params``, ``episode_length`` and the
-pure methods ``reset_state(params, key)``, ``step_state(params, state, action)`` and
-``autoreset_step(params, state, action) -> (state, Transition)`` of ``envdesign_jax.env``:
+"""Toy envs: tiny pure-JAX envs with known answers, for testing the agent (test code, not part
+of the package). Each meets ``envdesign_jax.env_protocol.Env``: ``observation_size``,
+``action_size``, ``action_repeat``, ``episode_length``, ``default_params`` and the pure methods
+``reset_state``, ``step_state`` and ``autoreset_step -> (state, envdesign_jax.env.Transition)``:
 
 * ``ConstantReward``: one-step episodes, reward ``params.reward`` whatever the action: Q = r.
 * ``OneStep``: one-step episodes, obs s in {-1, +1}, reward s - (a - s/2)^2: Q(s, a) is that
@@ -17,13 +16,17 @@ pure methods ``reset_state(params, key)``, ``step_state(params, state, action)``
 """
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
 from flax import struct
 
+from envdesign_jax.env import Transition
+
 
 @struct.dataclass
-class ProbeState:
+class ToyState:
   """obs [obs]; reward []; terminated, truncated [] float32 0/1; t [] int32; key; info {}."""
 
   obs: jax.Array
@@ -37,17 +40,8 @@ class ProbeState:
 
 
 @struct.dataclass
-class ProbeTransition:
-  obs: jax.Array
-  reward: jax.Array
-  terminated: jax.Array
-  truncated: jax.Array
-  info: dict
-
-
-@struct.dataclass
-class ProbeParams:
-  """Traced probe factors: reward (scale), action_scale (PointMass speed), length and terminal
+class ToyParams:
+  """Traced toy factors: reward (scale), action_scale (PointMass speed), length and terminal
   (DiscountedChain: its time limit T, and 1 if the ending at T is a natural one)."""
 
   reward: jax.Array = 1.0
@@ -60,14 +54,15 @@ def _f(x):
   return jnp.asarray(x, jnp.float32)
 
 
-class _ProbeEnv:
+class _ToyEnv:
   observation_size: int = 1
   action_size: int = 1
+  action_repeat: int = 1
   episode_length: int = 1
 
   @property
-  def default_params(self) -> ProbeParams:
-    return ProbeParams(reward=_f(1.0), action_scale=_f(1.0), length=_f(self.episode_length),
+  def default_params(self) -> ToyParams:
+    return ToyParams(reward=_f(1.0), action_scale=_f(1.0), length=_f(self.episode_length),
                        terminal=_f(0.0))
 
   def _time_limit(self, params, t):
@@ -80,14 +75,14 @@ class _ProbeEnv:
     """Returns (next pos, obs, reward, fell)."""
     raise NotImplementedError
 
-  def reset_state(self, params, key) -> ProbeState:
+  def reset_state(self, params, key) -> ToyState:
     key, sub = jax.random.split(key)
     pos, obs = self._first_obs(params, sub)
     z = _f(0.0)
-    return ProbeState(obs=obs, reward=z, terminated=z, truncated=z, t=jnp.zeros((), jnp.int32),
+    return ToyState(obs=obs, reward=z, terminated=z, truncated=z, t=jnp.zeros((), jnp.int32),
                       key=key, info={"reward": z}, pos=pos)
 
-  def step_state(self, params, state, action) -> ProbeState:
+  def step_state(self, params, state, action) -> ToyState:
     action = jnp.asarray(action, jnp.float32)
     if action.shape != (self.action_size,):
       raise ValueError(f"action must have shape ({self.action_size},), got {action.shape}")
@@ -100,14 +95,14 @@ class _ProbeEnv:
 
   def autoreset_step(self, params, state, action):
     s = self.step_state(params, state, action)
-    tr = ProbeTransition(obs=s.obs, reward=s.reward, terminated=s.terminated,
+    tr = Transition(obs=s.obs, reward=s.reward, terminated=s.terminated,
                          truncated=s.truncated, info=s.info)
     done = (s.terminated + s.truncated) > 0
     fresh = self.reset_state(params, s.key)
     return jax.tree.map(lambda a, b: jnp.where(done, a, b), fresh, s), tr
 
 
-class ConstantReward(_ProbeEnv):
+class ConstantReward(_ToyEnv):
   """One-step episodes with reward ``params.reward``: Q(s, a) = r."""
 
   def _first_obs(self, params, key):
@@ -117,7 +112,7 @@ class ConstantReward(_ProbeEnv):
     return state.pos, state.obs, params.reward, jnp.asarray(True)
 
 
-class OneStep(_ProbeEnv):
+class OneStep(_ToyEnv):
   """One-step episodes, s in {-1, +1}, reward r * (s - (a - s/2)^2): Q depends on s and a."""
 
   def _first_obs(self, params, key):
@@ -130,7 +125,7 @@ class OneStep(_ProbeEnv):
     return state.pos, state.obs, r, jnp.asarray(True)
 
 
-class DiscountedChain(_ProbeEnv):
+class DiscountedChain(_ToyEnv):
   """Reward ``params.reward`` per step, obs [t / T], an ending at T = ``params.length`` (a fall
   if ``params.terminal``, else the time limit). ``max_length`` caps T for evaluations."""
 
@@ -140,7 +135,7 @@ class DiscountedChain(_ProbeEnv):
     self.length, self.terminal_end, self.episode_length = length, terminal_end, max_length
 
   @property
-  def default_params(self) -> ProbeParams:
+  def default_params(self) -> ToyParams:
     return super().default_params.replace(length=_f(self.length),
                                           terminal=_f(1.0 if self.terminal_end else 0.0))
 
@@ -157,7 +152,7 @@ class DiscountedChain(_ProbeEnv):
     return obs, obs, params.reward, fell
 
 
-class PointMass(_ProbeEnv):
+class PointMass(_ToyEnv):
   """A point in [-1, 1]^2 moved by 0.1 * action_scale * a per step, reward -|p'|, T = 50."""
 
   observation_size = 2
@@ -177,12 +172,14 @@ class PointMass(_ProbeEnv):
     return p, p, r, jnp.asarray(False)
 
 
-PROBE_ENVS = {"constant": ConstantReward, "one_step": OneStep, "chain": DiscountedChain,
-              "point_mass": PointMass}
+TOY_ENVS = {"constant": ConstantReward, "one_step": OneStep, "chain": DiscountedChain,
+            "point_mass": PointMass}
 
 
-def make_probe(name: str, **kwargs):
-  """The probe env ``name`` (constant, one_step, chain, point_mass)."""
-  if name not in PROBE_ENVS:
-    raise ValueError(f"unknown probe env {name!r}; known: {sorted(PROBE_ENVS)}")
-  return PROBE_ENVS[name](**kwargs)
+@functools.cache
+def make_toy(name: str, **kwargs):
+  """The toy env ``name`` (constant, one_step, chain, point_mass). The same arguments give the
+  same object, so tests that pass it to the runner share its compiled program."""
+  if name not in TOY_ENVS:
+    raise ValueError(f"unknown toy env {name!r}; known: {sorted(TOY_ENVS)}")
+  return TOY_ENVS[name](**kwargs)

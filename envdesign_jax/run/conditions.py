@@ -1,0 +1,67 @@
+"""Conditions: the traced settings trained side by side in one program, as stacked params.
+
+A condition is a dict of traced env factors (train and test env), ``eval_<factor>`` (test env
+only) and traced agent fields (e.g. infinite_bootstrap, expl_noise); a run trains every
+condition x seed in one vmapped program.
+"""
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+
+import jax
+import jax.numpy as jnp
+
+from envdesign_jax.factors import EnvParams, make_params
+from envdesign_jax.td3 import TRACED_FIELDS, TD3Config, agent_params
+
+
+def _param_fields(params) -> list[str]:
+  return [f.name for f in dataclasses.fields(params)]
+
+
+def _with(params, values: dict):
+  """``params`` with ``values`` replaced, range-checked by factors.make_params for EnvParams."""
+  if values and isinstance(params, EnvParams):
+    make_params(**values)                          # raises a ValueError naming a bad value
+  return params.replace(**{k: jnp.asarray(v, jnp.float32) for k, v in values.items()})
+
+
+def _stack(trees):
+  return jax.tree.map(lambda *xs: jnp.stack([jnp.asarray(x) for x in xs]), *trees)
+
+
+def condition_params(env, config: TD3Config, eval_kwargs: dict | None,
+                     conditions: Sequence[dict] | None):
+  """(train_params, eval_params, agent_params), each with a leading condition axis.
+
+  ``eval_kwargs``: traced env factors of the test env for every condition (e.g. survival_bonus
+  0). Each condition dict may set traced env factors (train and test), ``eval_<factor>`` (test
+  only) and the agent's traced fields (e.g. infinite_bootstrap, expl_noise).
+  """
+  base = env.default_params
+  fields = _param_fields(base)
+  eval_kwargs = dict(eval_kwargs or {})
+  bad = set(eval_kwargs) - set(fields)
+  if bad:
+    raise ValueError(f"unknown eval env factor(s) {sorted(bad)}; traced env factors: {fields}")
+  conditions = list(conditions) if conditions else [{}]
+  allowed = set(fields) | {"eval_" + f for f in fields} | set(TRACED_FIELDS)
+  train_ps, eval_ps, agent_ps = [], [], []
+  for c in conditions:
+    bad = set(c) - allowed
+    if bad:
+      raise ValueError(f"unknown condition key(s) {sorted(bad)}; allowed: env factors "
+                       f"{fields}, eval_<factor>, agent fields {list(TRACED_FIELDS)}")
+    train_p = _with(base, {k: v for k, v in c.items() if k in fields})
+    eval_values = {**{k: v for k, v in c.items() if k in fields}, **eval_kwargs,
+                   **{k[5:]: v for k, v in c.items() if k.startswith("eval_")}}
+    train_ps.append(train_p)
+    eval_ps.append(_with(base, eval_values))
+    agent_ps.append(agent_params(config, **{k: v for k, v in c.items() if k in TRACED_FIELDS}))
+  return _stack(train_ps), _stack(eval_ps), _stack(agent_ps)
+
+
+def condition_label(c: dict) -> str:
+  """The condition's name in curves and plots: ``k=v,k=v``, or ``default``."""
+  return ",".join(f"{k}={v}" for k, v in c.items()) or "default"

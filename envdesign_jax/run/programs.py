@@ -1,0 +1,110 @@
+"""The programs of runs: an env by robot name, and one BatchedProgram per (env, env options,
+config, curriculum, representation, devices), shared within the process so that repeated runs
+(resumes, tests, notebooks) compile once; the policies of a saved run.
+
+The cache and ``load_policies`` live together because a representation is built from a saved
+run's policies, whose program comes from the same cache.
+"""
+from __future__ import annotations
+
+import json
+import os
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import envdesign_jax.env as env_lib
+from envdesign_jax import curriculum as curriculum_lib
+from envdesign_jax.run.checkpoint import manager, restore_checkpoint
+from envdesign_jax.run.conditions import condition_params
+from envdesign_jax.run.representation import resolve_representation, split_resolved
+from envdesign_jax.run.sharding import BatchedProgram
+from envdesign_jax.td3 import TD3, TD3Config, frozen_representation
+
+_PROGRAMS: dict = {}
+
+
+def make_env(robot: str, env_kwargs: dict | None = None):
+  """``envdesign_jax.make(robot, **env_kwargs)``."""
+  return env_lib.make(robot, **dict(env_kwargs or {}))
+
+
+def env_label(env) -> str:
+  """A run's robot: the robot name, or for an env object its class name."""
+  return env if isinstance(env, str) else type(env).__name__
+
+
+def curriculum_specs(curriculum: dict | None) -> dict:
+  """{factor: schedule text} from {factor: Schedule or its text}; checks every schedule."""
+  out = {}
+  for k, v in (curriculum or {}).items():
+    out[k] = curriculum_lib.spec(v if isinstance(v, curriculum_lib.Schedule)
+                                 else curriculum_lib.parse(v))
+  return out
+
+
+def get_program(env, env_kwargs: dict | None, config: TD3Config,
+                curriculum: dict | None = None, representation: str | None = None,
+                devices=None):
+  """(env, BatchedProgram) for a run, shared within the process.
+
+  env: a robot name (``envdesign_jax.make(env, **env_kwargs)``) or an Env object (env_kwargs
+  then empty; the same object gives the same program).
+  curriculum: {traced factor: Schedule or its text (curriculum.parse)} over env steps.
+  representation: ``RUN_DIR[:SEED][@STEP]`` of a trained run: that run's actor (condition 0,
+  the given seed or its first, at checkpoint STEP or its latest), frozen and without its output
+  layer, becomes the input of the new agent (td3.frozen_representation); an Env object is
+  taken to be the env that run trained on too.
+  devices: the devices the seeds are spread over (default: all, see BatchedProgram).
+  """
+  if not isinstance(env, str) and env_kwargs:
+    raise ValueError(f"env options {sorted(env_kwargs)} apply to a robot name, not to an env "
+                     "object")
+  devices = list(jax.devices() if devices is None else devices)
+  representation = resolve_representation(representation) if representation else None
+  specs = curriculum_specs(curriculum)
+  key = (env, json.dumps(env_kwargs or {}, sort_keys=True), config,
+         json.dumps(specs, sort_keys=True), representation, tuple(d.id for d in devices))
+  if key not in _PROGRAMS:
+    env_obj = make_env(env, env_kwargs) if isinstance(env, str) else env
+    phi = (pretrained_representation(representation, None if isinstance(env, str) else env)
+           if representation else None)
+    cur = {k: curriculum_lib.parse(v) for k, v in specs.items()} or None
+    if cur:
+      curriculum_lib.apply(env_obj.default_params, cur, 0)     # names an unknown factor
+    _PROGRAMS[key] = (env_obj, BatchedProgram(TD3(config, env_obj, representation=phi,
+                                                  curriculum=cur), devices))
+  return _PROGRAMS[key]
+
+
+def pretrained_representation(canonical: str, env=None):
+  """The frozen representation phi(obs) of ``ABS_RUN_DIR:SEED@STEP`` (resolve_representation's
+  form); ``env``: the Env object that run trained on, if it was not a robot name."""
+  run_dir, seed, step = split_resolved(canonical)
+  td3, agent, record = load_policies(run_dir, step, env)
+  seeds = list(record["seeds"])
+  actor = jax.tree.map(lambda x: np.asarray(x)[0, seeds.index(seed)], agent.actor)
+  return frozen_representation(td3.nets, actor)
+
+
+def load_policies(run_dir: str, step: int | None = None, env=None):
+  """(td3, agent [cond, seed, ...], record) from a run folder's checkpoint (latest by default).
+  ``env``: the Env object the run trained on when it was not a robot name."""
+  with open(os.path.join(run_dir, "config.json")) as f:
+    record = json.load(f)
+  config = TD3Config.from_dict(record["td3"])
+  env, prog = get_program(record["robot"] if env is None else env,
+                          record["env_kwargs"] if env is None else None, config,
+                          record.get("curriculum"), record.get("representation"))
+  td3 = prog.td3
+  train_params, _, _ = condition_params(env, config, record["eval_kwargs"], record["conditions"])
+  keys = jnp.stack([jax.random.PRNGKey(s) for s in record["seeds"]])
+  template = prog.template(keys, train_params)
+  mngr = manager(run_dir)
+  step = mngr.latest_step() if step is None else step
+  if step is None:
+    raise ValueError(f"{run_dir} has no checkpoint")
+  agent, _ = restore_checkpoint(mngr, step, template, agent_only=True)
+  mngr.close()
+  return td3, agent, record

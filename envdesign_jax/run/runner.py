@@ -1,0 +1,288 @@
+"""The host side of a training run: a run folder, checkpoints, resume, curves, a plot, progress.
+
+``train_run`` trains every seed (and every condition) of a run in one vmapped program, one
+jitted call per evaluation period, and after every segment of ``segment_evals`` periods writes:
+
+    <run_dir>/config.json      what was run (TD3 config, env options, seeds, conditions)
+    <run_dir>/curves.csv       tidy: one row per condition, seed and evaluation
+    <run_dir>/curves.png       test return, mean +- std over seeds, one line per condition
+    <run_dir>/checkpoints/<n>  orbax (run.checkpoint): "agent", "rest" (off with
+                               checkpoint_buffer=False), "meta" (JSON: evaluation periods done,
+                               the metrics so far)
+    <run_dir>/timing.json      compile and run wall times, steps/s
+
+A call on a folder with a checkpoint of the same run continues from it; the result equals an
+uninterrupted run exactly (same compiled functions, same state, same keys).
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import shutil
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.experimental import multihost_utils
+
+from envdesign_jax.run.checkpoint import manager, restore_checkpoint, save_checkpoint
+from envdesign_jax.run.conditions import condition_params
+from envdesign_jax.run.curves import metrics_to_rows, write_curves
+from envdesign_jax.run.programs import curriculum_specs, env_label, get_program
+from envdesign_jax.run.representation import resolve_representation
+from envdesign_jax.run.sharding import BatchedProgram, fetch
+from envdesign_jax.td3 import TD3Config
+
+# what must match for a folder's checkpoint to be resumed
+_RECORD_KEYS = ("robot", "td3", "seeds", "env_kwargs", "eval_kwargs", "conditions",
+                "curriculum", "representation")
+
+
+@dataclasses.dataclass
+class RunResult:
+  curves: Any            # pandas DataFrame (the curves.csv rows)
+  state: Any             # the final RunnerState, leading axes [condition, seed]
+  periods_done: int      # evaluation periods done (of td3.n_periods)
+  finished: bool
+  run_dir: str
+
+
+@dataclasses.dataclass
+class _Run:
+  """What the pieces of one train_run call share: the program, the params [C] laid out for it,
+  the keys [C, S + padding], the run folder, and how to log."""
+
+  robot: str
+  config: TD3Config
+  prog: BatchedProgram
+  seeds: list[int]
+  conditions: list[dict]
+  train_params: Any
+  eval_params: Any
+  agent_params: Any
+  keys: jax.Array
+  n_pad: int
+  run_dir: str
+  log: Callable[[str], Any]
+
+  @property
+  def td3(self):
+    return self.prog.td3
+
+  def real(self, tree):
+    """``tree`` without the padding seeds."""
+    n = len(self.seeds)
+    return jax.tree.map(lambda x: x[:, :n], tree)
+
+  def rows(self, metrics) -> list[dict]:
+    return metrics_to_rows(metrics, self.seeds, self.conditions, {"robot": self.robot})
+
+  def write_curves(self, rows):
+    return write_curves(self.run_dir, rows,
+                        f"{self.robot}: TD3 test return, mean \u00b1 std over seeds")
+
+  def period(self, state, period: int):
+    return self.prog.period(state, period, self.train_params, self.eval_params,
+                            self.agent_params)
+
+
+def _check_args(segment_evals, seeds, curriculum, conditions, env_kwargs) -> list[int]:
+  if segment_evals < 1:
+    raise ValueError(f"segment_evals must be >= 1, got {segment_evals}")
+  seeds = [int(s) for s in seeds]
+  if not seeds or len(set(seeds)) != len(seeds):
+    raise ValueError(f"seeds must be distinct and at least one, got {seeds}")
+  clash = set(curriculum or {}) & ({k for c in conditions for k in c} | set(env_kwargs or {}))
+  if clash:
+    raise ValueError(f"factor(s) {sorted(clash)} are both scheduled by the curriculum and set by "
+                     "a condition or env option; the schedule would override them in training: "
+                     "set each factor one way")
+  return seeds
+
+
+def _record(run: _Run, env_kwargs, eval_kwargs, extra, curriculum, representation,
+            checkpoint_buffer) -> dict:
+  """config.json: what was run (the _RECORD_KEYS) and how."""
+  td3 = run.td3
+  return {"robot": run.robot, "td3": run.config.to_dict(), "seeds": run.seeds,
+          "env_kwargs": dict(env_kwargs or {}), "eval_kwargs": dict(eval_kwargs or {}),
+          "conditions": [dict(c) for c in run.conditions],
+          "curriculum": curriculum_specs(curriculum), "representation": representation,
+          **(extra or {}),
+          "action_repeat": td3.action_repeat, "agent_steps": td3.agent_steps,
+          "buffer_capacity": td3.capacity, "eval_max_steps": td3.eval_max_steps,
+          "checkpoint_buffer": checkpoint_buffer, "jax_version": jax.__version__,
+          "device": str(run.prog.devices[0].device_kind), "n_devices": run.prog.n_devices}
+
+
+def _clear_checkpoints(run_dir: str):
+  """--no-resume: one process removes the folder's checkpoints, the others wait for it."""
+  ckpt_dir = os.path.join(run_dir, "checkpoints")
+  if os.path.isdir(ckpt_dir) and jax.process_index() == 0:
+    shutil.rmtree(ckpt_dir)
+  if jax.process_count() > 1:
+    multihost_utils.sync_global_devices("envdesign_jax: checkpoints cleared")
+
+
+def _check_resumable(run_dir: str, latest: int, record: dict):
+  """Refuses a folder whose checkpoint is of another run, or holds no buffer/env state."""
+  with open(os.path.join(run_dir, "config.json")) as f:
+    old = json.load(f)
+  missing = {"curriculum": {}, "representation": None}       # records before these existed
+  diff = [k for k in _RECORD_KEYS
+          if json.loads(json.dumps(record[k])) != old.get(k, missing.get(k))]
+  if diff:
+    raise ValueError(f"{run_dir} holds a checkpoint of a different run (differs in {diff}); "
+                     "choose another run folder or pass resume=False (--no-resume)")
+  if not os.path.isdir(os.path.join(run_dir, "checkpoints", str(latest), "rest")):
+    raise ValueError(f"the checkpoint in {run_dir} has no buffer/env state (saved with "
+                     "checkpoint_buffer=False), so the run cannot resume exactly; "
+                     "pass resume=False (--no-resume) to start over")
+
+
+def _restore(run: _Run, mngr, latest: int):
+  """(state [C, S + padding] laid out for the program, periods done, rows so far)."""
+  n_seed = len(run.seeds)
+  state, meta = restore_checkpoint(mngr, latest, run.prog.template(run.keys[:n_seed],
+                                                                   run.train_params))
+  if run.n_pad:          # padding runs are not saved: stand-ins copied from the first seed
+    state = jax.tree.map(lambda x: jnp.concatenate([x] + [x[:, :1]] * run.n_pad, axis=1), state)
+  done = int(meta["periods_done"])
+  run.log(f"[{run.robot}] resumed from {run.run_dir} at period {done}/{run.td3.n_periods} "
+          f"({done * run.config.eval_every} env steps)")
+  return run.prog.place(state), done, list(meta["rows"])
+
+
+def _start(run: _Run):
+  """A fresh state after the step-0 evaluation, and that evaluation's rows."""
+  state = run.prog.init(run.keys, run.train_params)
+  state, m0 = run.period(state, -1)
+  m0 = jax.tree.map(lambda x: np.asarray(x)[None], run.real(fetch(m0)))
+  return state, 0, run.rows(m0)
+
+
+def _log_segment(run: _Run, done: int, stacked: dict, n_periods: int, dt: float):
+  steps = n_periods * run.td3.period_steps
+  n_cond, n_seed = len(run.conditions), len(run.seeds)
+  last = stacked["test_return"][-1]
+  run.log(f"[{run.robot}] env steps {done * run.config.eval_every:>9d}/"
+          f"{run.config.total_steps} | {steps * n_seed * n_cond / dt:9.0f} agent steps/s over "
+          f"{n_cond}x{n_seed} runs ({1e6 * dt / steps:7.0f} us per training step) | test return "
+          f"{np.mean(last):9.1f} +- {np.std(last):7.1f} | {dt:6.1f} s")
+
+
+def _train_periods(run: _Run, state, done: int, rows: list, segment_evals: int,
+                   max_periods: int | None, mngr, checkpoint_buffer: bool):
+  """Runs periods until the end (or ``max_periods``); after each segment fetches its metrics,
+  logs, writes the curves and checkpoints. Returns (state, done, rows, periods run)."""
+  n_total = run.td3.n_periods
+  seg_t0 = time.time()
+  pending, seg_periods, ran = [], 0, 0
+  while done < n_total and (max_periods is None or ran < max_periods):
+    state, m = run.period(state, done)
+    pending.append(m)
+    done, seg_periods, ran = done + 1, seg_periods + 1, ran + 1
+    if not (done % segment_evals == 0 or done == n_total or ran == max_periods):
+      continue
+    ms = run.real(fetch(pending))                    # waits for the segment to finish
+    dt = time.time() - seg_t0
+    stacked = {k: np.stack([m[k] for m in ms]) for k in ms[0]}
+    rows = rows + run.rows(stacked)
+    _log_segment(run, done, stacked, seg_periods, dt)
+    run.write_curves(rows)
+    if mngr is not None:
+      save_checkpoint(mngr, done, run.real(state) if run.n_pad else state,
+                      {"periods_done": done, "rows": rows}, with_rest=checkpoint_buffer)
+    seg_t0, pending, seg_periods = time.time(), [], 0
+  return state, done, rows, ran
+
+
+def _write_timing(run: _Run, wall_s, compile_s, ran, run_s, device):
+  n_runs = len(run.seeds) * len(run.conditions)
+  steps = ran * run.td3.period_steps
+  path = os.path.join(run.run_dir, "timing.json") if jax.process_index() == 0 else os.devnull
+  with open(path, "w") as f:
+    json.dump({"wall_s_this_call": wall_s, "compile_s": compile_s, "periods_this_call": ran,
+               "train_s_this_call": run_s,
+               "agent_steps_per_s_all_runs": steps * n_runs / max(run_s, 1e-9),
+               "us_per_training_step": 1e6 * run_s / max(steps, 1), "device": device}, f,
+              indent=2)
+
+
+def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
+              run_dir: str | None = None, *, env_kwargs: dict | None = None,
+              eval_kwargs: dict | None = None, conditions: Sequence[dict] | None = None,
+              segment_evals: int = 10, resume: bool = True, max_periods: int | None = None,
+              checkpoint: bool = True, checkpoint_buffer: bool = True,
+              log: Callable[[str], Any] | None = print, record_extra: dict | None = None,
+              curriculum: dict | None = None, representation: str | None = None,
+              devices=None) -> RunResult:
+  """Trains ``env`` (an envdesign_jax robot name, or an Env object) for every seed and condition.
+
+  seeds: the run keys are ``jax.random.PRNGKey(seed)`` (the same seeds in every condition).
+  env_kwargs go to ``envdesign_jax.make``; eval_kwargs and conditions: see condition_params.
+  segment_evals: evaluation periods between checkpoints / CSV / plot / progress lines.
+  max_periods: stop after this many periods in this call (the run resumes later from its
+  checkpoint); None runs to the end. curriculum, representation and devices (default: every
+  device; the seeds are split over them): see get_program and BatchedProgram.
+  Returns a RunResult.
+  """
+  conditions = [dict(c) for c in (conditions or [{}])]
+  seeds = _check_args(segment_evals, seeds, curriculum, conditions, env_kwargs)
+  if representation:
+    representation = resolve_representation(representation)
+  env_obj, prog = get_program(env, env_kwargs, config, curriculum, representation, devices)
+  params = (prog.place(t, prog.replicated)
+            for t in condition_params(env_obj, config, eval_kwargs, conditions))
+  # padding seeds (only when the seeds do not split evenly over the devices): extra runs with
+  # keys of their own, dropped from every output and from the checkpoints
+  n_pad = prog.pad_seeds(len(seeds))
+  keys = jnp.stack([jax.random.PRNGKey(s) for s in seeds] +
+                   [jax.random.PRNGKey(max(seeds) + 1 + i) for i in range(n_pad)])
+  robot = env_label(env)
+  run_dir = run_dir or os.path.join("runs", robot.replace(":", "_"))
+  run = _Run(robot, config, prog, seeds, conditions, *params, keys, n_pad, run_dir,
+             log or (lambda *_: None))
+  os.makedirs(run_dir, exist_ok=True)
+  record = _record(run, env_kwargs, eval_kwargs, record_extra, curriculum, representation,
+                   checkpoint_buffer)
+  if not resume:
+    _clear_checkpoints(run_dir)
+  mngr = manager(run_dir) if checkpoint else None
+  try:
+    latest = mngr.latest_step() if mngr is not None else None
+    if latest is not None:
+      _check_resumable(run_dir, latest, record)
+    if jax.process_index() == 0:
+      with open(os.path.join(run_dir, "config.json"), "w") as f:
+        json.dump(record, f, indent=2)
+
+    t0 = time.time()
+    run.log(f"[{robot}] {prog.describe(len(conditions), len(seeds))}")
+    template = prog.template(keys, run.train_params)
+    if latest is not None:
+      state, done, rows = _restore(run, mngr, latest)
+    compile_s = 0.0
+    if latest is None or done < run.td3.n_periods:
+      compile_s = prog.compile(template, run.train_params, run.eval_params, run.agent_params)
+      run.log(f"[{robot}] training program compiled in {compile_s:.1f} s ({len(conditions)} "
+              f"condition(s) x {len(seeds)} seed(s), {run.td3.n_periods} evaluation periods of "
+              f"{run.td3.period_steps} agent steps)")
+    if latest is None:
+      state, done, rows = _start(run)
+
+    run_t0 = time.time()
+    state, done, rows, ran = _train_periods(run, state, done, rows, segment_evals, max_periods,
+                                            mngr, checkpoint_buffer)
+    run_s = time.time() - run_t0
+    df = run.write_curves(rows)
+    _write_timing(run, time.time() - t0, compile_s, ran, run_s, record["device"])
+  finally:
+    if mngr is not None:
+      mngr.close()
+  return RunResult(curves=df, state=run.real(state) if n_pad else state, periods_done=done,
+                   finished=done == run.td3.n_periods, run_dir=run_dir)

@@ -1,0 +1,128 @@
+"""The batched program of a run: TD3's init and evaluation period, vmapped over conditions and
+seeds, jitted, and split over the devices (a one-axis Mesh over the seed axis, shard_map)."""
+from __future__ import annotations
+
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.experimental import multihost_utils
+from jax.sharding import Mesh, NamedSharding
+from jax.sharding import PartitionSpec as P
+
+from envdesign_jax.td3 import TD3
+
+
+class BatchedProgram:
+  """Jitted, vmapped (conditions outer, seeds inner) ``init`` and ``period`` of one TD3, with
+  the seed axis spread over ``devices`` (default: every device JAX sees, all hosts included).
+
+  init(keys [S], tp [C]) -> state [C, S]; period(state, period, tp, ep, ap) -> (state, metrics
+  [C, S]) runs evaluation period ``period`` (-1: only the step-0 evaluation); the state is
+  donated. tp, ep, ap: train env params, eval env params, agent params, each [C].
+  ``compile(state, tp, ep, ap)`` compiles ahead (once per shape) and returns seconds.
+
+  On one device this is the plain vmapped program. On n > 1 devices both functions are
+  ``shard_map``s over a one-axis ``Mesh`` ("runs"): each device runs the same vmapped program on
+  its S / n seeds of every condition (the runs are independent, so nothing crosses devices);
+  S must then be a multiple of n -- ``pad_seeds`` says how many seeds to add (train_run adds
+  and drops them). The per-seed result does not depend on n.
+  """
+
+  AXIS = "runs"
+
+  def __init__(self, td3: TD3, devices=None):
+    self.td3 = td3
+    self.devices = list(jax.devices() if devices is None else devices)
+    self.n_devices = len(self.devices)
+    self.mesh = Mesh(np.array(self.devices), (self.AXIS,))
+    init = jax.vmap(jax.vmap(td3.init, in_axes=(0, None)), in_axes=(None, 0))
+    period = jax.vmap(jax.vmap(td3.run_period, in_axes=(0, None, None, None, None)),
+                      in_axes=(0, None, 0, 0, 0))
+    self._init_unsharded = init
+    runs = P(None, self.AXIS)                      # [condition, seed, ...]: seeds split
+    self.run_sharding = NamedSharding(self.mesh, runs)
+    self.replicated = NamedSharding(self.mesh, P())
+    if self.n_devices > 1:
+      # check_vma off: nothing crosses devices, and the per-run loops start from constants
+      init = jax.shard_map(init, mesh=self.mesh, in_specs=(P(self.AXIS), P()), out_specs=runs,
+                           check_vma=False)
+      period = jax.shard_map(period, mesh=self.mesh, in_specs=(runs, P(), P(), P(), P()),
+                             out_specs=(runs, runs), check_vma=False)
+    self._init = jax.jit(init)
+    self._period = jax.jit(period, donate_argnums=0)
+    self._compiled: dict = {}
+
+  def pad_seeds(self, n_seeds: int) -> int:
+    """How many seeds to add so that every device gets as many."""
+    return -n_seeds % self.n_devices
+
+  def describe(self, n_cond: int, n_seeds: int) -> str:
+    """How the work is split, in words."""
+    pad = self.pad_seeds(n_seeds)
+    kinds = sorted({f"{d.platform}:{d.device_kind}" for d in self.devices})
+    per = (n_seeds + pad) // self.n_devices
+    text = (f"{n_cond} condition(s) x {n_seeds} seed(s) on {self.n_devices} device(s) "
+            f"({', '.join(kinds)}; {jax.process_count()} process(es))")
+    if self.n_devices > 1:
+      text += (f": seeds split over the devices, {per} per device for each condition"
+               + (f" ({pad} padding seed(s) added and dropped)" if pad else ""))
+    return text
+
+  def template(self, keys, tp):
+    """The state's shapes for keys [S] (any S)."""
+    return jax.eval_shape(self._init_unsharded, keys, tp)
+
+  def place(self, tree, sharding=None):
+    """``tree`` as global arrays laid out for the program (seeds split, or replicated)."""
+    if self.n_devices == 1:
+      return tree
+    sh = sharding or self.run_sharding
+
+    def put(x):
+      if jax.process_count() == 1:
+        return jax.device_put(x, sh)
+      x = np.asarray(jax.device_get(x))
+      return jax.make_array_from_callback(x.shape, sh, lambda idx: x[idx])
+    return jax.tree.map(put, tree)
+
+  def init(self, keys, tp):
+    if self.n_devices > 1:
+      keys = self.place(keys, NamedSharding(self.mesh, P(self.AXIS)))
+      tp = self.place(tp, self.replicated)
+    return self._init(keys, tp)
+
+  @staticmethod
+  def _signature(args):
+    leaves, treedef = jax.tree.flatten(args)
+    return treedef, tuple((tuple(x.shape), str(x.dtype)) for x in leaves)
+
+  def _lower_args(self, state, tp, ep, ap):
+    if self.n_devices == 1:
+      return state, tp, ep, ap
+    shape = lambda sh: (lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=sh))
+    return (jax.tree.map(shape(self.run_sharding), state),
+            *(jax.tree.map(shape(self.replicated), t) for t in (tp, ep, ap)))
+
+  def compile(self, state, tp, ep, ap) -> float:
+    sig = self._signature((state, tp, ep, ap))
+    if sig in self._compiled:
+      return 0.0
+    t = time.time()
+    state, tp, ep, ap = self._lower_args(state, tp, ep, ap)
+    self._compiled[sig] = self._period.lower(state, jnp.int32(0), tp, ep, ap).compile()
+    return time.time() - t
+
+  def period(self, state, period: int, tp, ep, ap):
+    """One period. Over several hosts, pass tp/ep/ap laid out once by ``place(t, replicated)``
+    (train_run does); on one host JAX moves them to the mesh itself."""
+    f = self._compiled.get(self._signature((state, tp, ep, ap)), self._period)
+    return f(state, jnp.int32(period), tp, ep, ap)
+
+
+def fetch(tree):
+  """Host numpy copies of (possibly sharded, possibly multi-host) arrays."""
+  if jax.process_count() > 1:
+    return multihost_utils.process_allgather(tree, tiled=True)
+  return jax.device_get(tree)

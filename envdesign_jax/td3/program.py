@@ -1,0 +1,257 @@
+"""The whole TD3 training run of one seed as one pure function (the program).
+
+``make_train`` returns ``train(key)``, a jittable function that runs an entire training run --
+acting, env stepping with auto-reset, replay insertion, gradient updates and periodic
+deterministic evaluation -- in ``lax.scan`` loops, so ``jax.jit(jax.vmap(train))(keys)`` trains
+every seed in one program::
+
+    env = envdesign_jax.make("hopper")
+    train = make_train(TD3Config(total_steps=20_000, start_steps=2_000, eval_every=2_000), env)
+    out = jax.jit(jax.vmap(train))(jax.random.split(jax.random.PRNGKey(0), 10))
+    out.metrics["test_return"]          # [10 seeds, n_evals]
+
+Conditions: ``train(key, train_params, eval_params, agent_params)`` takes the env's traced
+``EnvParams`` (and the agent's traced ``AgentParams``) as arguments, so an outer vmap over them
+trains several conditions in one program::
+
+    seeds = jax.vmap(train, in_axes=(0, None, None, None))
+    out = jax.jit(jax.vmap(seeds, in_axes=(None, 0, 0, 0)))(keys, train_ps, eval_ps, agent_ps)
+    out.metrics["test_return"]          # [conditions, seeds, n_evals]
+
+A run is a step-0 evaluation, then ``n_periods`` evaluation periods (``eval_every`` env steps,
+then an evaluation). Inside the methods, ``tp``, ``ep`` and ``ap`` are the train env params,
+eval env params and agent params.
+"""
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable
+from typing import Any, NamedTuple
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from envdesign_jax import curriculum as curriculum_lib
+from envdesign_jax.env_protocol import step_counts
+from envdesign_jax.td3 import buffer as buffer_lib
+from envdesign_jax.td3.config import AgentParams, TD3Config, agent_params
+from envdesign_jax.td3.losses import AgentState, actor_update, critic_update, init_agent
+from envdesign_jax.td3.networks import Networks
+from envdesign_jax.td3.rollout import run_episodes
+
+
+@struct.dataclass
+class RunnerState:
+  """Everything a run carries from step to step (one seed; vmap adds leading axes).
+
+  agent; buffer; env_state (the state to act from); key (training randomness); eval_key (the
+  evaluations' own stream, so eval settings never change the training trajectory);
+  ep_return [] of the current training episode; agent_steps []; stats: per-period sums
+  (finished training episodes' returns and count, critic and actor losses and counts).
+  """
+
+  agent: AgentState
+  buffer: buffer_lib.Buffer
+  env_state: Any
+  key: jax.Array
+  eval_key: jax.Array
+  ep_return: jax.Array
+  agent_steps: jax.Array
+  stats: dict
+
+
+def _zero_stats():
+  z = jnp.zeros((), jnp.float32)
+  return {"ret_sum": z, "ret_count": z, "closs_sum": z, "closs_count": z, "aloss_sum": z,
+          "aloss_count": z}
+
+
+class TrainOutput(NamedTuple):
+  """train(key)'s result: the final RunnerState and the metrics of every evaluation.
+
+  metrics: env_steps [E] int32 and, per evaluation, test_return (mean over episodes),
+  test_return_std (over episodes), test_length (mean env steps), train_return (mean return of
+  the training episodes that ended since the last evaluation; NaN if none), train_episodes,
+  critic_loss and actor_loss (means since the last evaluation; NaN if none) -- all [E].
+  """
+
+  state: RunnerState
+  metrics: dict
+
+
+class TD3:
+  """The pieces of the training program for one (config, env): init, period, evaluate,
+  train.
+
+  All methods are pure and jittable; the host runner (envdesign_jax.run) jits ``init`` and
+  ``run_period`` (one evaluation period) to checkpoint between periods, and ``train`` scans the
+  same ``run_period`` over every period in one function.
+  """
+
+  def __init__(self, config: TD3Config, env, train_params=None, eval_params=None,
+               representation: Callable | None = None, curriculum=None):
+    self.config, self.env = config, env
+    # {factor: curriculum.Schedule}: training env factors as functions of the env steps so far
+    self.curriculum = curriculum
+    self.train_params = env.default_params if train_params is None else train_params
+    self.eval_params = self.train_params if eval_params is None else eval_params
+    self.agent_params = agent_params(config)
+    self.nets = Networks(env.observation_size, env.action_size, config.hidden_sizes,
+                         config.extra_dims, representation)
+    ar, episode_length = step_counts(env)
+    self.action_repeat = ar
+    unit = ar * config.policy_freq
+    for name in ("eval_every", "start_steps"):
+      v = getattr(config, name)
+      if v % unit:
+        raise ValueError(f"{name} ({v}) must be a multiple of action_repeat * policy_freq "
+                         f"({ar} * {config.policy_freq} = {unit})")
+    self.agent_steps = config.total_steps // ar
+    self.period_steps = config.eval_every // ar
+    self.start_agent_steps = config.start_steps // ar
+    self.n_periods = config.total_steps // config.eval_every
+    self.capacity = config.buffer_size or self.agent_steps
+    self.eval_max_steps = config.eval_max_steps or max(1, -(-episode_length // ar))
+
+  # -- schedule --
+  def is_random(self, agent_step):
+    """Whether agent step ``agent_step`` (0-based) is in the random-action start phase."""
+    return agent_step < self.start_agent_steps
+
+  # -- pieces --
+  def init(self, key, train_params=None) -> RunnerState:
+    """A fresh run of one seed: networks, empty buffer, first env state."""
+    tp = self.train_params if train_params is None else train_params
+    k_net, k_env, k_run, k_eval = jax.random.split(key, 4)
+    return RunnerState(
+        agent=init_agent(self.nets, k_net),
+        buffer=buffer_lib.init(self.capacity, self.env.observation_size, self.env.action_size),
+        env_state=self.env.reset_state(tp, k_env), key=k_run, eval_key=k_eval,
+        ep_return=jnp.zeros((), jnp.float32), agent_steps=jnp.zeros((), jnp.int32),
+        stats=_zero_stats())
+
+  def policy(self, agent: AgentState):
+    """The deterministic policy obs [obs] -> action [act] of ``agent``."""
+    return functools.partial(self.nets.actor, agent.actor)
+
+  def evaluate(self, state: RunnerState, eval_params=None):
+    """M deterministic test episodes; returns (state with the eval key advanced, metrics)."""
+    ep = self.eval_params if eval_params is None else eval_params
+    key, sub = jax.random.split(state.eval_key)
+    ret, length = run_episodes(self.env, ep, self.policy(state.agent), sub,
+                                self.config.eval_episodes, self.eval_max_steps)
+    s = state.stats
+    nanmean = lambda total, n: jnp.where(n > 0, total / jnp.maximum(n, 1.0), jnp.nan)
+    metrics = {
+        "env_steps": state.agent_steps * self.action_repeat,
+        "test_return": jnp.mean(ret), "test_return_std": jnp.std(ret),
+        "test_length": jnp.mean(length.astype(jnp.float32)),
+        "train_return": nanmean(s["ret_sum"], s["ret_count"]), "train_episodes": s["ret_count"],
+        "critic_loss": nanmean(s["closs_sum"], s["closs_count"]),
+        "actor_loss": nanmean(s["aloss_sum"], s["aloss_count"]),
+    }
+    return state.replace(eval_key=key, stats=_zero_stats()), metrics
+
+  def _env_step(self, state: RunnerState, action, tp) -> RunnerState:
+    tp = curriculum_lib.apply(tp, self.curriculum, state.agent_steps * self.action_repeat)
+    env_state, tr = self.env.autoreset_step(tp, state.env_state, action)
+    buf = buffer_lib.add(state.buffer, state.env_state.obs, action, tr.reward, tr.obs,
+                         tr.terminated, tr.truncated)
+    done = (tr.terminated + tr.truncated) > 0
+    ret = state.ep_return + tr.reward
+    s = dict(state.stats)
+    s["ret_sum"] = s["ret_sum"] + jnp.where(done, ret, 0.0)
+    s["ret_count"] = s["ret_count"] + done.astype(jnp.float32)
+    return state.replace(buffer=buf, env_state=env_state, ep_return=jnp.where(done, 0.0, ret),
+                         agent_steps=state.agent_steps + 1, stats=s)
+
+  def _agent_step(self, state: RunnerState, random, tp, ap: AgentParams):
+    """One agent step: act (uniform in the start phase, else the actor plus N(0, expl_noise)),
+    step the env, store the transition, and -- outside the start phase -- sample a batch and
+    update the critics. ``random`` must be unbatched so lax.cond stays a branch under vmap.
+    Returns (state, the batch of this step's critic update)."""
+    key, k_rand, k_act, k_batch, k_noise = jax.random.split(state.key, 5)
+    obs = state.env_state.obs
+    a_pi = self.nets.actor(state.agent.actor, obs)
+    a_pi = jnp.clip(a_pi + ap.expl_noise * jax.random.normal(k_act, a_pi.shape), -1.0, 1.0)
+    a_rand = jax.random.uniform(k_rand, a_pi.shape, jnp.float32, -1.0, 1.0)
+    state = self._env_step(state.replace(key=key), jnp.where(random, a_rand, a_pi), tp)
+    # The batch is drawn outside the branch so that lax.cond never carries the buffer.
+    batch = buffer_lib.sample(state.buffer, k_batch, self.config.batch_size)
+
+    def learn(agent, stats):
+      agent, closs = critic_update(self.nets, ap, agent, batch, k_noise)
+      return agent, {**stats, "closs_sum": stats["closs_sum"] + closs,
+                     "closs_count": stats["closs_count"] + 1.0}
+
+    agent, stats = jax.lax.cond(random, lambda a, s: (a, s), learn, state.agent, state.stats)
+    return state.replace(agent=agent, stats=stats), batch
+
+  def _group(self, state: RunnerState, first_step, tp, ap: AgentParams):
+    """policy_freq agent steps from agent step ``first_step``, then (outside the start phase)
+    the delayed actor and target update on the last critic batch: the reference's order."""
+    random = self.is_random(first_step)
+    state, batches = jax.lax.scan(lambda s, _: self._agent_step(s, random, tp, ap), state, None,
+                                  length=self.config.policy_freq)
+    last = jax.tree.map(lambda x: x[-1], batches)
+
+    def delayed(agent, stats):
+      agent, aloss = actor_update(self.nets, ap, agent, last)
+      return agent, {**stats, "aloss_sum": stats["aloss_sum"] + aloss,
+                     "aloss_count": stats["aloss_count"] + 1.0}
+
+    agent, stats = jax.lax.cond(random, lambda a, s: (a, s), delayed, state.agent, state.stats)
+    return state.replace(agent=agent, stats=stats)
+
+  def run_period(self, state: RunnerState, period, train_params=None, eval_params=None,
+                 agent_params=None):
+    """Evaluation period ``period`` (int scalar, unbatched): its ``eval_every`` env steps, then an
+    evaluation; ``period = -1`` only evaluates (the step-0 evaluation). Returns (state, metrics).
+
+    One compiled program serves every period: the start phase and the period -1 are lax.cond
+    branches on the unbatched period index, so vmap over seeds or conditions keeps them real
+    branches (no wasted updates) -- pass ``period`` with in_axes=None.
+    """
+    tp = self.train_params if train_params is None else train_params
+    ap = self.agent_params if agent_params is None else agent_params
+    pf = self.config.policy_freq
+    n_groups = self.period_steps // pf
+    period = jnp.asarray(period, jnp.int32)
+
+    def train_period(state):
+      def body(s, g):
+        return self._group(s, (period * n_groups + g) * pf, tp, ap), None
+      return jax.lax.scan(body, state, jnp.arange(n_groups, dtype=jnp.int32))[0]
+
+    state = jax.lax.cond(period >= 0, train_period, lambda s: s, state)
+    return self.evaluate(state, eval_params)
+
+  def train(self, key, train_params=None, eval_params=None, agent_params=None) -> TrainOutput:
+    """The whole run of one seed: init, an evaluation at step 0, then every period."""
+    state = self.init(key, train_params)
+
+    def body(s, period):
+      return self.run_period(s, period, train_params, eval_params, agent_params)
+
+    state, metrics = jax.lax.scan(body, state, jnp.arange(-1, self.n_periods, dtype=jnp.int32))
+    return TrainOutput(state, metrics)
+
+
+def make_train(config: TD3Config, env, train_params=None, eval_params=None,
+               representation: Callable | None = None, curriculum=None):
+  """Returns ``train(key, train_params=None, eval_params=None, agent_params=None)``.
+
+  Pure and jittable; ``jax.vmap(train)(keys)`` trains one seed per key. The env params
+  default to ``env.default_params`` (eval: the train params), the agent params to the config's
+  traced fields; pass them to vmap over conditions. ``curriculum`` ({factor: Schedule}, see
+  envdesign_jax.curriculum) schedules training factors over env steps (evaluation params are
+  not scheduled). ``train.td3`` is the TD3 program object.
+  """
+  td3 = TD3(config, env, train_params, eval_params, representation, curriculum)
+
+  def train(key, train_params=None, eval_params=None, agent_params=None) -> TrainOutput:
+    return td3.train(key, train_params, eval_params, agent_params)
+
+  train.td3 = td3
+  return train

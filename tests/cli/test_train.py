@@ -1,0 +1,85 @@
+"""The train command line: it trains the runner's program (shared compile), --representation
+and --curriculum reach the program and the record, clashes and bad seeds exit with 2; every
+TD3Config field with a flag is on the command line."""
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+
+import jax
+import numpy as np
+import pandas as pd
+
+from envdesign_jax import run
+from envdesign_jax.cli import train as cli
+from envdesign_jax.td3 import TD3Config
+from tests.helpers.runs import CLI_ARGS, POINT_MASS
+from tests.helpers.toy_envs import make_toy
+
+
+def test_cli_trains_and_the_run_evaluates(tmp_path, capsys):
+  run_dir = str(tmp_path / "cli")
+  argv = CLI_ARGS + ["--seeds", "2", "--condition", "action_scale=1.0", "--condition",
+                     "action_scale=0.5", "--segment-evals", "1", "--run-dir", run_dir]
+  assert cli.main(argv, env=POINT_MASS) == 0
+  assert "final test return" in capsys.readouterr().out
+  df = run.evaluate_run(run_dir, n_episodes=3, env=POINT_MASS, action_scale=0.25)
+  assert len(df) == 4 and set(df.seed) == {0, 1}
+  assert np.all(np.isfinite(df.test_return)) and np.all(df.test_length == 50)
+
+
+def test_representation_from_a_run_folder(tmp_path):
+  """--representation RUN_DIR:SEED trains a new agent on the frozen actor of a trained run; the
+  run records the source pinned to its checkpoint, and a bad seed is named."""
+  base = ["--steps", "400", "--start-steps", "100", "--eval-every", "200", "--eval-episodes",
+          "2", "--hidden", "8", "--jax-cache", ""]
+  src = str(tmp_path / "src")
+  assert cli.main(base + ["--seeds", "2", "--run-dir", src, "--no-checkpoint-buffer"],
+                  env=POINT_MASS) == 0
+  new = str(tmp_path / "new")
+  assert cli.main(base + ["--seeds", "1", "--run-dir", new, "--no-checkpoint",
+                          "--representation", f"{src}:1"], env=POINT_MASS) == 0
+  with open(f"{new}/config.json") as f:
+    record = json.load(f)
+  assert record["representation"] == f"{os.path.abspath(src)}:1@2"
+  # the new agent's actor reads the 8 frozen features, not the 2-d observation
+  _, prog = run.get_program(POINT_MASS, None, TD3Config.from_dict(record["td3"]),
+                            representation=record["representation"])
+  assert prog.td3.nets.init(jax.random.PRNGKey(0))[0]["params"]["Dense_0"]["kernel"].shape[0] == 8
+  assert cli.main(base + ["--seeds", "1", "--run-dir", str(tmp_path / "bad"),
+                          "--representation", f"{src}:5"], env=POINT_MASS) == 2
+
+
+def test_curriculum_from_the_command_line(tmp_path):
+  """--curriculum reaches the training program (train_return follows the schedule) and is
+  recorded; a factor both scheduled and set by a condition is refused."""
+  env = make_toy("constant")
+  base = ["--steps", "800", "--start-steps", "200", "--eval-every", "400", "--eval-episodes",
+          "1", "--hidden", "8", "--batch-size", "8", "--seeds", "1", "--no-checkpoint",
+          "--jax-cache", ""]
+  run_dir = str(tmp_path / "cur")
+  assert cli.main(base + ["--curriculum", "reward=step:1:3:400", "--run-dir", run_dir],
+                  env=env) == 0
+  df = pd.read_csv(f"{run_dir}/curves.csv")
+  np.testing.assert_allclose(df.train_return.to_numpy()[1:], [1.0, 3.0], atol=1e-6)
+  with open(f"{run_dir}/config.json") as f:
+    assert json.load(f)["curriculum"] == {"reward": "step:1.0:3.0:400.0"}
+  assert cli.main(base + ["--curriculum", "reward=step:1:3:400", "--condition", "reward=2",
+                          "--run-dir", str(tmp_path / "clash")], env=env) == 2
+
+
+def test_agent_flags_come_from_the_config():
+  """Every TD3Config field with a flag is an option with the field's default (preset fields:
+  None, the preset decides), and --lr is there too."""
+  actions = {a.dest: a for a in cli.build_parser()._actions}
+  for f in dataclasses.fields(TD3Config):
+    if f.metadata["flag"] is None:
+      assert f.name not in actions
+      continue
+    assert f.name in actions, f.name
+    assert actions[f.name].default == (None if f.metadata["preset"] else f.default), f.name
+  assert "lr" in actions
+  a = cli.build_parser().parse_args(["--hidden", "32,32", "--steps", "4000",
+                                     "--no-infinite-bootstrap"])
+  assert (a.hidden_sizes, a.total_steps, a.infinite_bootstrap) == ("32,32", 4000, False)
