@@ -7,5 +7,5 @@ from envdesign_jax.env import EnvState, LocomotionEnv, Transition, load_model, m
 from envdesign_jax.factors import EnvConfig, EnvParams, make_params
 from envdesign_jax.robots import ROBOTS, RobotSpec, get_robot
 
-__all__ = ["make", "LocomotionEnv", "EnvState", "Transition", "EnvConfig", "EnvParams",
-           "make_params", "ROBOTS", "RobotSpec", "get_robot", "load_model"]
+__all__ = ["ROBOTS", "EnvConfig", "EnvParams", "EnvState", "LocomotionEnv", "RobotSpec",
+           "Transition", "get_robot", "load_model", "make", "make_params"]

@@ -1,8 +1,9 @@
-"""One spec per robot: which asset, which feet, how it stays alive, how it is scored.
+"""The one robot table: asset, feet, alive rule, scoring, Bullet class, source MJCF, torque limits.
 
 Every fact here is read off the PyBullet originals (``pybullet_envs/robot_locomotors.py`` and
-``gym_locomotion_envs.py``). Torque limits are NOT repeated here: they live once, as the motor
-``gear`` of each actuator in ``assets/<robot>.xml`` (power x power_coef of the original).
+``gym_locomotion_envs.py``, ``pybullet_data/mjcf/``). The env reads each motor's torque limit from
+the ``gear`` of ``assets/<robot>.xml``, which tools/build_assets builds from the originals'
+power x power_coef and checks against ``torque_limits`` here (as tests/tools/test_assets.py does).
 """
 from __future__ import annotations
 
@@ -30,33 +31,60 @@ class RobotSpec:
   cost_scale: float = 1.0         # Humanoid multiplies electricity and stall costs by 4.25
   torso: str = "torso"
   bullet_class: str = ""          # the original env class in pybullet_envs.gym_locomotion_envs
+  source_mjcf: str = ""           # the original's file in pybullet_data/mjcf/
+  bullet_mass: float = 0.0        # total mass as PyBullet reads that file (kg, getDynamicsInfo)
+  # (joint, max torque power x power_coef in N m), in the original's robot.ordered_joints order
+  torque_limits: tuple[tuple[str, float], ...] = ()
 
   @property
   def asset_path(self) -> str:
     return os.path.join(ASSETS_DIR, self.asset)
 
 
+def _limits(*groups):
+  """((names, torque), ...) -> ((name, torque), ...) in the order given."""
+  return tuple((n, float(t)) for names, t in groups for n in names.split())
+
+
+_ANT = " ".join(f"hip_{i} ankle_{i}" for i in range(1, 5))
+_HUMANOID_LEG = (("{s}_hip_x {s}_hip_z", 41), ("{s}_hip_y", 123), ("{s}_knee", 82))
+
+
 ROBOTS: dict[str, RobotSpec] = {
     "hopper": RobotSpec(
         name="hopper", asset="hopper.xml", obs_size=15, action_size=3, feet=("foot",),
-        alive_z_min=0.8, alive_pitch_max=1.0, bullet_class="HopperBulletEnv"),
+        alive_z_min=0.8, alive_pitch_max=1.0, bullet_class="HopperBulletEnv",
+        source_mjcf="hopper.xml", bullet_mass=15.82,
+        torque_limits=_limits(("thigh_joint leg_joint foot_joint", 75))),
     "walker2d": RobotSpec(
         name="walker2d", asset="walker2d.xml", obs_size=22, action_size=6,
         feet=("foot", "foot_left"), alive_z_min=0.8, alive_pitch_max=1.0,
-        bullet_class="Walker2DBulletEnv"),
+        bullet_class="Walker2DBulletEnv", source_mjcf="walker2d.xml", bullet_mass=23.68,
+        torque_limits=_limits(("thigh_joint leg_joint", 40), ("foot_joint", 12),
+                              ("thigh_left_joint leg_left_joint", 40), ("foot_left_joint", 12))),
     "halfcheetah": RobotSpec(
         name="halfcheetah", asset="halfcheetah.xml", obs_size=26, action_size=6,
         feet=("ffoot", "fshin", "fthigh", "bfoot", "bshin", "bthigh"),
         alive_pitch_max=1.0, alive_forbidden_feet=(1, 2, 4, 5), terminates=False,
-        bullet_class="HalfCheetahBulletEnv"),
+        bullet_class="HalfCheetahBulletEnv", source_mjcf="half_cheetah.xml", bullet_mass=38.19,
+        torque_limits=_limits(("bthigh", 108), ("bshin", 81), ("bfoot", 54), ("fthigh", 126),
+                              ("fshin", 54), ("ffoot", 27))),
     "ant": RobotSpec(
         name="ant", asset="ant.xml", obs_size=28, action_size=8,
         feet=("front_left_foot", "front_right_foot", "left_back_foot", "right_back_foot"),
-        alive_z_min=0.26, bullet_class="AntBulletEnv"),
+        alive_z_min=0.26, bullet_class="AntBulletEnv", source_mjcf="ant.xml", bullet_mass=182.2,
+        torque_limits=_limits((_ANT, 250))),
     "humanoid": RobotSpec(
         name="humanoid", asset="humanoid.xml", obs_size=44, action_size=17,
         feet=("right_foot", "left_foot"), alive_value=2.0, alive_z_min=0.78,
-        initial_z=0.8, cost_scale=4.25, bullet_class="HumanoidBulletEnv"),
+        initial_z=0.8, cost_scale=4.25, bullet_class="HumanoidBulletEnv",
+        source_mjcf="humanoid_symmetric.xml", bullet_mass=42.12,
+        torque_limits=_limits(
+            ("abdomen_z abdomen_y abdomen_x", 41),
+            *((n.format(s="right"), t) for n, t in _HUMANOID_LEG),
+            *((n.format(s="left"), t) for n, t in _HUMANOID_LEG),
+            ("right_shoulder1 right_shoulder2 right_elbow", 30.75),
+            ("left_shoulder1 left_shoulder2 left_elbow", 30.75))),
 }
 
 

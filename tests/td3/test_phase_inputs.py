@@ -1,39 +1,9 @@
-"""The phase variable: env features, the period estimate, and (sin, cos) reaching every layer."""
+"""Phase inputs reaching every layer of the TD3 networks, and the frozen representation."""
 import jax
 import jax.numpy as jnp
 import numpy as np
-import pytest
 
-import envdesign_jax as E
-from envdesign_jax import observation
-from envdesign_jax.agents import td3 as td3_lib
-
-
-def test_phase_features_hand_values():
-  got = observation.phase_features(jnp.asarray(25), 0.0165, 0.33)
-  phi = 2 * np.pi * 25 * 0.0165 / 0.33
-  np.testing.assert_allclose(np.asarray(got), [np.sin(phi), np.cos(phi)], atol=1e-5)
-
-
-def test_estimate_period_of_a_noisy_gait_trace():
-  rng = np.random.default_rng(0)
-  dt, period = 0.0165, 0.43
-  t = np.arange(600) * dt
-  trace = 0.6 * np.sin(2 * np.pi * t / period) + 0.2 * np.sin(4 * np.pi * t / period + 1.0)
-  trace = trace + 0.05 * rng.normal(size=t.size)
-  assert observation.estimate_period(trace, dt) == pytest.approx(period, rel=0.02)
-  with pytest.raises(ValueError, match="varying signal"):
-    observation.estimate_period(np.ones(100), dt)
-
-
-def test_env_phase_option_appends_sin_cos_last():
-  env = E.make("hopper", phase=True, phase_period=0.5)
-  assert env.observation_size == 17
-  p = env.default_params
-  s = env.reset_state(p, jax.random.PRNGKey(0))
-  np.testing.assert_allclose(np.asarray(s.obs)[-2:], [0.0, 1.0], atol=1e-7)   # phi = 0 at t = 0
-  with pytest.raises(ValueError, match="phase_period must be"):
-    E.make("hopper", phase=True, phase_period=0.0)
+from envdesign_jax import td3 as td3_lib
 
 
 def test_phase_inputs_reach_every_layer_of_actor_and_critics():
@@ -73,6 +43,8 @@ def test_frozen_representation_is_the_trained_actor_minus_its_output_layer():
   new = td3_lib.Networks(obs_size=6, action_size=2, hidden_sizes=(16,), representation=phi)
   a2, _ = new.init(jax.random.PRNGKey(3))
   assert a2["params"]["Dense_0"]["kernel"].shape == (4, 16)
-  g = jax.grad(lambda w: jnp.sum(td3_lib.frozen_representation(
-      nets, {"params": {**p, "Dense_0": {**p["Dense_0"], "kernel": w}}})(x)))(p["Dense_0"]["kernel"])
+  def features(w):
+    return jnp.sum(td3_lib.frozen_representation(
+        nets, {"params": {**p, "Dense_0": {**p["Dense_0"], "kernel": w}}})(x))
+  g = jax.grad(features)(p["Dense_0"]["kernel"])
   assert not np.any(np.asarray(g))

@@ -17,13 +17,26 @@ import functools
 import mujoco
 import numpy as np
 
-from envdesign_jax.bullet.original import BulletState
+from envdesign_jax.env import load_model
+from envdesign_jax.parity.bridge import BulletState, layout, load_original
 
 FREE, BALL, SLIDE, HINGE = 0, 1, 2, 3
 
 
-def quat_xyzw_to_mat(q):
-  x, y, z, w = q
+def xyzw_to_wxyz(q):
+  """PyBullet's quaternion order (x, y, z, w) to MuJoCo's (w, x, y, z)."""
+  return np.array([q[3], q[0], q[1], q[2]], dtype=float)
+
+
+def quat_xyzw_to_mat(q, normalize: bool = False):
+  """3x3 rotation of a quaternion in PyBullet's order (x, y, z, w), taken as unit unless
+  ``normalize`` (PyBullet's link quaternions are unit only to ~1e-10: the asset build divides
+  by the norm, the parity checks do not)."""
+  if normalize:
+    wxyz = xyzw_to_wxyz(q)
+    w, x, y, z = wxyz / np.linalg.norm(wxyz)
+  else:
+    x, y, z, w = q
   return np.array([
       [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
       [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
@@ -31,26 +44,26 @@ def quat_xyzw_to_mat(q):
 
 
 def mat_to_quat_wxyz(m):
+  """MuJoCo's quaternion (w, x, y, z) of a 3x3 rotation (mju_mat2Quat)."""
   q = np.zeros(4)
   mujoco.mju_mat2Quat(q, np.asarray(m, np.float64).reshape(-1))
   return q
 
 
 def quat_wxyz_to_mat(q):
+  """3x3 rotation of a quaternion in MuJoCo's order (mju_quat2Mat)."""
   m = np.zeros(9)
   mujoco.mju_quat2Mat(m, np.asarray(q, np.float64))
   return m.reshape(3, 3)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def mj_model(robot: str):
-  from envdesign_jax.env import load_model
   return load_model(robot).mj
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _bullet_names(robot: str):
-  from envdesign_jax.bullet.original import layout, load_original
   env = load_original(robot)
   lay = layout(env)
   names, floating = lay.names, lay.floating
@@ -68,12 +81,11 @@ def _mj_joints(mj):
 
 def _axis_norm(robot: str):
   """Per-dof |MJCF axis| the port applies (1 except the Ant's ankles and Humanoid's arms)."""
-  from envdesign_jax.env import load_model
   return load_model(robot).dof_axis_norm
 
 
 def _free_joint(mj):
-  for name, typ, qa, da, b in _mj_joints(mj):
+  for _, typ, qa, da, b in _mj_joints(mj):
     if typ == FREE:
       return qa, da, b
   return None
@@ -93,7 +105,7 @@ def to_mujoco(robot: str, state: BulletState, names=None):
       if name not in by_name:
         raise KeyError(f"{robot}: MuJoCo joint {name!r} has no PyBullet joint of that name")
       i = by_name[name]
-      # the port's joint velocity is |axis| * Bullet's joint speed (env.py, "axis norm")
+      # the port's joint velocity is |axis| * Bullet's joint speed (env/physics.py, axis norm)
       qpos[qa], qvel[da] = state.q[i], state.qd[i] * _axis_norm(robot)[da]
       seen.add(name)
     elif typ == FREE:

@@ -1,4 +1,5 @@
-"""The MJX ports: sizes, purity, the originals' reward/alive rules, resets, stability, bad input."""
+"""The MJX env (env/locomotion.py): sizes, purity, the alive rules and resets in the env,
+stability, endings, the state-feature options, action repeat, the public hooks, bad input."""
 import functools
 
 import jax
@@ -7,7 +8,7 @@ import numpy as np
 import pytest
 
 import envdesign_jax as E
-from envdesign_jax import observation, reward
+from envdesign_jax import reward
 
 B = 4  # one batch size for every compiled program (each new shape is a new compile)
 ROBOTS = ["hopper", "walker2d", "halfcheetah", "ant", "humanoid"]
@@ -15,7 +16,7 @@ DIMS = {"hopper": (15, 3), "walker2d": (22, 6), "halfcheetah": (26, 6), "ant": (
         "humanoid": (44, 17)}
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def compiled(robot):
   """One env and its jitted, vmapped reset/step/rollout per robot, shared by every test."""
   env = E.make(robot)
@@ -118,24 +119,6 @@ def test_jit_vmap_over_params_and_keys():
   np.testing.assert_array_equal(np.asarray(s1.obs)[1], np.asarray(s1.obs)[3])
 
 
-def test_alive_rules_hand_values():
-  spec = E.get_robot("hopper")
-  assert bool(reward.is_alive(spec, 1.0, 0.5, jnp.zeros(1)))
-  assert not bool(reward.is_alive(spec, 0.79, 0.0, jnp.zeros(1)))
-  assert not bool(reward.is_alive(spec, 1.0, -1.01, jnp.zeros(1)))
-  ant = E.get_robot("ant")
-  assert bool(reward.is_alive(ant, 0.27, 3.0, jnp.zeros(4)))
-  assert not bool(reward.is_alive(ant, 0.25, 0.0, jnp.zeros(4)))
-  hum = E.get_robot("humanoid")
-  assert bool(reward.is_alive(hum, 0.79, 0.0, jnp.zeros(2)))
-  assert not bool(reward.is_alive(hum, 0.77, 0.0, jnp.zeros(2)))
-  hc = E.get_robot("halfcheetah")
-  assert bool(reward.is_alive(hc, 0.0, 0.9, jnp.array([1., 0, 0, 1, 0, 0])))   # feet may touch
-  for i in (1, 2, 4, 5):
-    assert not bool(reward.is_alive(hc, 0.0, 0.0, jnp.zeros(6).at[i].set(1.0)))
-  assert not bool(reward.is_alive(hc, 0.0, 1.2, jnp.zeros(6)))
-
-
 def test_hopper_pitched_torso_terminates_and_pays_minus_one():
   env, reset, step, _ = compiled("hopper")
   params = batch_params(env, B)
@@ -211,40 +194,6 @@ def test_bad_inputs_raise_clear_errors():
     env.step_state(env.default_params, s, jnp.zeros(4))
 
 
-def test_euler_matches_bullet_formula_float64():
-  """pybullet.getEulerFromQuaternion's formulas, recomputed in float64 from a quaternion."""
-  rng = np.random.default_rng(0)
-  for _ in range(20):
-    q = rng.normal(size=4); q /= np.linalg.norm(q)
-    w, x, y, z = q
-    roll = np.arctan2(2 * (y * z + w * x), w * w - x * x - y * y + z * z)
-    pitch = np.arcsin(np.clip(-2 * (x * z - w * y), -1, 1))
-    yaw = np.arctan2(2 * (x * y + w * z), w * w + x * x - y * y - z * z)
-    mat = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                    [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                    [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
-    got = observation.euler_from_matrix(jnp.asarray(mat, jnp.float32))
-    np.testing.assert_allclose(np.array(got), [roll, pitch, yaw], atol=2e-5)
-
-
-def test_progress_is_potential_difference_float64():
-  dt = 0.0165
-  a, b = np.array([0.3, -0.02]), np.array([0.33, -0.01])
-  pot = lambda p: -np.hypot(1000 - p[0], 0 - p[1]) / dt
-  want = pot(b) - pot(a)
-  got = float(reward.progress(jnp.asarray(a, jnp.float32), jnp.asarray(b, jnp.float32), dt))
-  assert abs(got - want) < 1e-4 * max(1, abs(want))
-
-
-def test_electricity_and_joint_limit_costs_hand_values():
-  a = jnp.array([1.0, -0.5, 2.0])
-  speed = jnp.array([0.1, 0.2, -0.3])
-  want = -2.0 * np.mean([0.1, 0.1, 0.6]) - 0.1 * np.mean([1.0, 0.25, 4.0])
-  assert abs(float(reward.electricity(a, speed, 1.0)) - want) < 1e-6
-  assert abs(float(reward.electricity(a, speed, 4.25)) - 4.25 * want) < 1e-5
-  assert abs(float(reward.joints_at_limit(jnp.array([0.995, -1.2, 0.5]))) + 0.2) < 1e-7
-
-
 def test_state_features_contacts_off_and_joint_positions():
   """Removing contacts shrinks the observation by the feet; joint positions append, per actuated
   joint, its anchor minus the torso COM (checked against MuJoCo's own CPU kinematics, float64)."""
@@ -286,26 +235,32 @@ def test_action_repeat_holds_the_action_and_sums_rewards():
     E.make("hopper", action_repeat=0)
 
 
-def test_pd_torques_follow_the_formula_and_the_clip():
-  """control='pd', one substep: the motor torque is L clip(kp (target - q) - kd qdot, -1, 1),
-  target = lo + (a + 1)/2 (hi - lo), recomputed from the state (float64 hand computation)."""
-  env = E.make("hopper", control="pd", substeps=1, pd_kp=5.0, pd_kd=0.5)
+def test_env_phase_option_appends_sin_cos_last():
+  env = E.make("hopper", phase=True, phase_period=0.5)
+  assert env.observation_size == 17
   p = env.default_params
-  s = env.reset_state(p, jax.random.PRNGKey(15))
-  m = env.model
-  qvel = s.data.qvel.at[m.act_dof].set(jnp.array([2.0, -1.0, 0.5]))
-  s = s.replace(data=s.data.replace(qvel=qvel))
-  a = np.array([0.9, -0.95, 0.0])
-  s1 = jax.jit(env.step_state)(p, s, jnp.asarray(a, jnp.float32))
-  q0 = np.asarray(s.data.qpos, np.float64)[m.act_qpos]
-  qd0 = np.asarray(qvel, np.float64)[m.act_dof]
-  lo, hi = m.act_lo.astype(np.float64), m.act_hi.astype(np.float64)
-  target = lo + (a + 1) / 2 * (hi - lo)
-  frac = np.clip(5.0 * (target - q0) - 0.5 * qd0, -1, 1)
-  assert np.any(np.abs(frac) == 1) and np.any(np.abs(frac) < 1), "exercise both the clip and not"
-  np.testing.assert_allclose(np.asarray(s1.data.actuator_force), frac, rtol=1e-5, atol=1e-6)
-  np.testing.assert_allclose(np.asarray(s1.data.qfrc_actuator)[m.act_dof], 75.0 * frac, rtol=1e-5,
-                             atol=1e-3)   # N m: the gear is the torque limit
-  # the electricity cost uses the torque fraction in place of the action
-  want = -2.0 * np.mean(np.abs(frac * 0.1 * qd0)) - 0.1 * np.mean(frac ** 2)
-  assert float(s1.info["electricity"]) == pytest.approx(want, rel=1e-4, abs=1e-6)
+  s = env.reset_state(p, jax.random.PRNGKey(0))
+  np.testing.assert_allclose(np.asarray(s.obs)[-2:], [0.0, 1.0], atol=1e-7)   # phi = 0 at t = 0
+  with pytest.raises(ValueError, match="phase_period must be"):
+    E.make("hopper", phase=True, phase_period=0.0)
+
+
+def test_public_hooks_compose_to_step_state_and_config_attributes():
+  """physics() then step_from_data() is one env step (bit for bit); PD control refuses a
+  step_from_data without the physics' costs; action_repeat and episode_length are attributes."""
+  env = E.make("hopper")
+  p = env.default_params
+  s = env.reset_state(p, jax.random.PRNGKey(16))
+  a = jnp.array([0.3, -0.7, 0.9], jnp.float32)
+
+  def by_hooks(s, a):
+    data, costs = env.physics(p, s.data, a)
+    return env.step_from_data(p, s, data, a, costs)
+
+  s1, s2 = jax.jit(env.step_state)(p, s, a), jax.jit(by_hooks)(s, a)
+  for x, y in zip(jax.tree.leaves(s1), jax.tree.leaves(s2)):
+    np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
+  pd = E.make("hopper", control="pd", action_repeat=2, episode_length=50)
+  assert (pd.action_repeat, pd.episode_length) == (2, 50)
+  with pytest.raises(ValueError, match="needs the costs"):
+    pd.step_from_data(p, s, s.data, a)

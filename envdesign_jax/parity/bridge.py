@@ -23,22 +23,21 @@ import io
 import os
 import sys
 import types
+import warnings
 
 import numpy as np
 
-ROBOT_CLASSES = {
-    "hopper": "HopperBulletEnv",
-    "walker2d": "Walker2DBulletEnv",
-    "halfcheetah": "HalfCheetahBulletEnv",
-    "ant": "AntBulletEnv",
-    "humanoid": "HumanoidBulletEnv",
-}
-ROBOTS = tuple(ROBOT_CLASSES)
+from envdesign_jax.robots import ROBOTS as SPECS
+from envdesign_jax.robots import get_robot
+
+ROBOTS = tuple(SPECS)
 FIXED = 4  # pybullet.JOINT_FIXED
 
 
-def _original_module():
-  """``pybullet_envs.gym_locomotion_envs`` from the wheel, without running the package __init__."""
+def original_module():
+  """``pybullet_envs.gym_locomotion_envs`` from the wheel, without running the package __init__
+  (which fails with gym 0.26): a module object for ``pybullet_envs`` with ``__path__`` set, and the
+  package folder on ``sys.path`` for its ``from robot_locomotors import ...``."""
   if "pybullet_envs.gym_locomotion_envs" in sys.modules:
     return sys.modules["pybullet_envs.gym_locomotion_envs"]
   spec = importlib.util.find_spec("pybullet_data")
@@ -51,18 +50,22 @@ def _original_module():
     sys.modules["pybullet_envs"] = mod
   if folder not in sys.path:
     sys.path.insert(0, folder)   # gym_locomotion_envs does ``from robot_locomotors import ...``
-  import warnings
   with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()):
     warnings.simplefilter("ignore")
     return importlib.import_module("pybullet_envs.gym_locomotion_envs")
 
 
+def data_path() -> str:
+  """The folder of ``pybullet_data`` (the originals' MJCF files are under ``mjcf/`` in it)."""
+  original_module()
+  return importlib.import_module("pybullet_data").getDataPath()
+
+
 def load_original(robot: str, seed: int | None = 0):
   """The original ``<Robot>BulletEnv`` of ``robot``, seeded and reset once (DIRECT mode)."""
-  robot = robot.lower()
-  if robot not in ROBOT_CLASSES:
-    raise ValueError(f"unknown robot {robot!r}; known: {', '.join(ROBOTS)}")
-  cls = getattr(_original_module(), ROBOT_CLASSES[robot])
+  spec = get_robot(robot)
+  robot = spec.name
+  cls = getattr(original_module(), spec.bullet_class)
   with contextlib.redirect_stdout(io.StringIO()):
     env = cls()
     env.seed(seed)
@@ -113,7 +116,7 @@ class BulletState:
   potential: float
   body_xyz: np.ndarray        # [3]
 
-  def copy(self) -> "BulletState":
+  def copy(self) -> BulletState:
     return dataclasses.replace(self, **{f.name: (np.array(getattr(self, f.name))
                                                  if isinstance(getattr(self, f.name), np.ndarray)
                                                  else getattr(self, f.name))
@@ -150,17 +153,29 @@ def set_state(env, state: BulletState, bookkeeping: bool = True) -> None:
     r.body_xyz = tuple(state.body_xyz)
 
 
-def observe(env) -> np.ndarray:
-  """The original's ``calc_state`` on the current Bullet state (it also refreshes body_xyz)."""
-  return np.asarray(env.robot.calc_state(), dtype=np.float64)
-
-
-def raw_observation_parts(env):
-  """The unclipped quantities calc_state builds its observation from (for diagnostics)."""
+def bullet_torque_limits(env) -> list[float]:
+  """Each actuated joint's max torque power x power_coef (N m), in ordered_joints order, as the
+  original computes it (the Humanoid keeps its per-motor powers in ``motor_power``)."""
   r = env.robot
-  r.calc_state()
-  return dict(body_xyz=np.array(r.body_xyz), rpy=np.array(r.body_rpy),
-              speed=np.array(r.robot_body.speed()))
+  if hasattr(r, "motor_power"):
+    if list(r.motor_names) != [j.joint_name for j in r.ordered_joints]:
+      raise RuntimeError("humanoid motor_names differ from ordered_joints")
+    return [r.power * pw for pw in r.motor_power]
+  return [r.power * j.power_coef for j in r.ordered_joints]
+
+
+def zero_state(env) -> BulletState:
+  """The current state with every joint at 0, every speed 0 and a floating base at its loaded
+  pose (the configuration the assets are built at)."""
+  s = get_state(env)
+  s.q[:] = 0.0
+  s.qd[:] = 0.0
+  s.base_lin[:] = 0.0
+  s.base_ang[:] = 0.0
+  if layout(env).floating:
+    s.base_pos = np.array(env.robot.robot_body.initialPosition)
+    s.base_orn = np.array(env.robot.robot_body.initialOrientation)
+  return s
 
 
 def joint_points(env) -> np.ndarray:
@@ -201,7 +216,9 @@ def foot_floor_distance(env) -> np.ndarray:
 
 
 @dataclasses.dataclass
-class Transition:
+class BulletTransition:
+  """One recorded step of the original: the state before, the action, the state after."""
+
   before: BulletState
   action: np.ndarray
   after: BulletState
@@ -213,7 +230,7 @@ class Transition:
 
 def record(robot, n_steps: int, seed: int = 0, env=None, action_scale: float = 1.0):
   """``n_steps`` transitions of the original under uniform random actions in [-1, 1]
-  (times ``action_scale``), resetting at every done. Returns a list of Transition."""
+  (times ``action_scale``), resetting at every done. Returns a list of BulletTransition."""
   env = env if env is not None else load_original(robot, seed)
   env.seed(seed)
   rng = np.random.default_rng(seed)
@@ -224,7 +241,7 @@ def record(robot, n_steps: int, seed: int = 0, env=None, action_scale: float = 1
     before = get_state(env)
     a = (action_scale * rng.uniform(-1.0, 1.0, n_act)).astype(np.float32).astype(np.float64)
     obs, _, done, rewards = step(env, a)
-    out.append(Transition(before, a, get_state(env), obs, np.array(rewards), done,
+    out.append(BulletTransition(before, a, get_state(env), obs, np.array(rewards), done,
                           foot_floor_distance(env)))
     if done:
       reset(env)

@@ -1,0 +1,89 @@
+"""The MJX ports against the ORIGINAL PyBullet envs (parity/checks/). Alone: ``pytest -m parity``.
+
+Each robot's original env and 200 recorded random-action transitions are built once per session
+(conftest.py); the port's functions are jitted once per robot (one compile each for the batched
+judge with the lag-model judge, the batched reset and the padded batched step). The 100-episode
+random-policy comparison runs only in ``python -m envdesign_jax.parity`` (PARITY.md); here 16
+episodes of at most 100 steps are compared within wide bounds.
+"""
+from __future__ import annotations
+
+import pytest
+
+from envdesign_jax.parity import bridge, checks
+from envdesign_jax.parity import tolerances as T
+from envdesign_jax.parity.rows import table
+
+pytest.importorskip("pybullet")
+pytest.importorskip("gym")
+pytestmark = pytest.mark.parity
+ROBOTS = list(bridge.ROBOTS)
+
+
+_TRANSITION_ROWS = {}
+
+
+def _rows(recorded, robot):
+  """Rows of checks 2 and 3 on the recorded transitions, computed once per robot."""
+  if robot not in _TRANSITION_ROWS:
+    env, tr = recorded(robot)
+    _TRANSITION_ROWS[robot] = checks.check_transitions(robot, env=env, transitions=tr)[0]
+  return _TRANSITION_ROWS[robot]
+
+
+def _failed(rows, select=lambda r: True):
+  return [r for r in rows if select(r) and r.ok is False]
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_model(robot, recorded):
+  bad = _failed(checks.check_model(robot, recorded(robot)[0]))
+  assert not bad, table(bad)
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_observation(robot, recorded):
+  """Check 2: the port's observation on >= 200 visited states, within 1e-4 per term, and the
+  foot contact flags equal wherever the contact is unambiguous."""
+  bad = _failed(_rows(recorded, robot), lambda r: r.check == "2 obs")
+  assert not bad, table(bad)
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_reward_and_termination(robot, recorded):
+  """Check 3: every reward term and the done flag on the recorded transitions (1e-4)."""
+  bad = _failed(_rows(recorded, robot), lambda r: r.check == "3 reward")
+  assert not bad, table(bad)
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_bullet_link_lag_model(robot, recorded):
+  """The bridge's own claim: the originals read link poses one substep late. Fed that way, the
+  port's observation and reward functions match every term and done (1e-4; PARITY.md note A)."""
+  lag = [r for r in _rows(recorded, robot) if "Bullet link lag" in r.quantity]
+  bad = [r for r in lag if r.error is None or r.error > T.OBS_ABS]
+  assert not bad, table(bad)
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_reset_distribution(robot, recorded):
+  """Check 4: two-sample KS per actuated joint over 1000 resets; same base pose."""
+  bad = _failed(checks.check_reset(robot, n=1000, env=recorded(robot)[0]))
+  assert not bad, table(bad)
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_free_flight(robot, recorded):
+  """Check 5: one control step held clear of the floor; velocity change within 0.2 %."""
+  bad = _failed(checks.check_free_flight(robot, n=8, env=recorded(robot)[0]))
+  assert not bad, table(bad)
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_contact_dynamics_wide_bounds(robot, recorded):
+  """Check 6 (wide bounds): synced 1/10-step divergence, zero-action rest and fall, and a
+  short random-policy comparison (16 episodes, <= 100 steps each)."""
+  rows = checks.check_contact(robot, n_sync=16, n_ep=16, rest_steps=150,
+                              env=recorded(robot)[0], max_ep_steps=100)
+  bad = _failed(rows)
+  assert not bad, table(bad)
