@@ -17,10 +17,19 @@ import tempfile
 from benchmarks.machine import emit, machine_name
 
 
+def _env(robot: str):
+  """A robot name, or ``toy:<name>``: a toy env of the tests (tests/helpers/toy_envs.py, test
+  code; importable when run as ``python -m benchmarks.sweep_scaling`` from the repository root)."""
+  if robot.startswith("toy:"):
+    from tests.helpers.toy_envs import make_toy  # only for this option: the package has no toys
+    return make_toy(robot[len("toy:"):])
+  return robot
+
+
 def main(argv=None) -> int:
   p = argparse.ArgumentParser(description=__doc__,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
-  p.add_argument("--robot", default="hopper")
+  p.add_argument("--robot", default="hopper", help="a robot, or toy:point_mass (a test env)")
   p.add_argument("--seeds", type=int, default=32, help="seeds of the sweep (32)")
   p.add_argument("--conditions", default="", help="conditions K=V[,K=V];K=V... (none)")
   p.add_argument("--steps", type=int, default=20_000, help="env steps per run (20000)")
@@ -42,7 +51,7 @@ def main(argv=None) -> int:
   for devs in ([jax.devices()[0]], jax.devices()):
     logs = []
     with tempfile.TemporaryDirectory() as d:
-      r = runner.train_run(a.robot, cfg, list(range(a.seeds)), d, conditions=conds,
+      r = runner.train_run(_env(a.robot), cfg, list(range(a.seeds)), d, conditions=conds,
                            segment_evals=10**6, checkpoint=False, devices=devs,
                            log=logs.append)
       t = json.load(open(os.path.join(d, "timing.json")))
