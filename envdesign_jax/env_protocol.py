@@ -34,9 +34,3 @@ class Env(Protocol):
   def autoreset_step(self, params, state, action: jax.Array) -> tuple[Any, Any]:
     """(next state, reset where the episode ended; the true Transition of this step)."""
 
-
-def step_counts(env) -> tuple[int, int]:
-  """(action_repeat, episode_length) of ``env``: the protocol's attributes, or, for an env that
-  keeps them on its static ``config`` only (the locomotion env, until it exposes them), there."""
-  src = env if hasattr(env, "episode_length") else env.config
-  return int(src.action_repeat), int(src.episode_length)

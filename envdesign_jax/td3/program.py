@@ -33,7 +33,7 @@ import jax.numpy as jnp
 from flax import struct
 
 from envdesign_jax import curriculum as curriculum_lib
-from envdesign_jax.env_protocol import step_counts
+from envdesign_jax.env_protocol import Env
 from envdesign_jax.td3 import buffer as buffer_lib
 from envdesign_jax.td3.config import AgentParams, TD3Config, agent_params
 from envdesign_jax.td3.losses import AgentState, actor_update, critic_update, init_agent
@@ -89,7 +89,7 @@ class TD3:
   same ``run_period`` over every period in one function.
   """
 
-  def __init__(self, config: TD3Config, env, train_params=None, eval_params=None,
+  def __init__(self, config: TD3Config, env: Env, train_params=None, eval_params=None,
                representation: Callable | None = None, curriculum=None):
     self.config, self.env = config, env
     # {factor: curriculum.Schedule}: training env factors as functions of the env steps so far
@@ -99,8 +99,7 @@ class TD3:
     self.agent_params = agent_params(config)
     self.nets = Networks(env.observation_size, env.action_size, config.hidden_sizes,
                          config.extra_dims, representation)
-    ar, episode_length = step_counts(env)
-    self.action_repeat = ar
+    self.action_repeat = ar = int(env.action_repeat)
     unit = ar * config.policy_freq
     for name in ("eval_every", "start_steps"):
       v = getattr(config, name)
@@ -112,7 +111,7 @@ class TD3:
     self.start_agent_steps = config.start_steps // ar
     self.n_periods = config.total_steps // config.eval_every
     self.capacity = config.buffer_size or self.agent_steps
-    self.eval_max_steps = config.eval_max_steps or max(1, -(-episode_length // ar))
+    self.eval_max_steps = config.eval_max_steps or max(1, -(-int(env.episode_length) // ar))
 
   # -- schedule --
   def is_random(self, agent_step):
@@ -238,7 +237,7 @@ class TD3:
     return TrainOutput(state, metrics)
 
 
-def make_train(config: TD3Config, env, train_params=None, eval_params=None,
+def make_train(config: TD3Config, env: Env, train_params=None, eval_params=None,
                representation: Callable | None = None, curriculum=None):
   """Returns ``train(key, train_params=None, eval_params=None, agent_params=None)``.
 
