@@ -19,15 +19,14 @@ for n in 10 100; do ENVDESIGN_UNROLL_SUBSTEPS=1 tt $NEW --seeds $n --repeats 1 >
 ENVDESIGN_UNROLL_GROUPS=4 tt $NEW --seeds 10 --repeats 1 > /tmp/logs/newg_10.log 2>&1 &
 wait
 stamp time
+T() { tag=$1; shift; "$@" --repeats 3 --json $OUT/$tag.json >> $OUT/engine.log 2>&1; stamp "$tag"; }
 for n in 10 100; do
-  tt $OLD --seeds $n --repeats 3 --json $OUT/old_hopper_$n.json >> $OUT/engine.log 2>&1; stamp "old $n"
-  tt $NEW --seeds $n --repeats 3 --json $OUT/new_hopper_$n.json >> $OUT/engine.log 2>&1; stamp "new $n"
-  ENVDESIGN_UNROLL_SUBSTEPS=1 tt $NEW --seeds $n --repeats 3 --json $OUT/newu_hopper_$n.json >> $OUT/engine.log 2>&1; stamp "new unrolled $n"
+  T old_hopper_$n tt $OLD --seeds $n
+  T new_hopper_$n tt $NEW --seeds $n
+  ENVDESIGN_UNROLL_SUBSTEPS=1 T newu_hopper_$n tt $NEW --seeds $n
+  [ $n = 10 ] && ENVDESIGN_UNROLL_GROUPS=4 T newg_hopper_10 tt $NEW --seeds 10
 done
-ENVDESIGN_UNROLL_GROUPS=4 tt $NEW --seeds 10 --repeats 3 --json $OUT/newg_hopper_10.json >> $OUT/engine.log 2>&1; stamp "new groups unrolled x4, 10"
-for n in 1 300 1000; do
-  tt $NEW --seeds $n --repeats 3 --json $OUT/new_hopper_$n.json >> $OUT/engine.log 2>&1; stamp "new $n"
-done
+for n in 1 300 1000; do T new_hopper_$n tt $NEW --seeds $n; done
 (cd $NEW && PYTHONPATH=/tmp/site:$PWD python3 benchmarks/device_profile.py --seeds 10 --steps 50 --out $OUT/prof_new_10.json --trace-dir /tmp/trace_new >> $OUT/engine.log 2>&1); stamp "profile new 10"
 (cd $OLD && PYTHONPATH=/tmp/site:$PWD python3 benchmarks/device_profile.py --seeds 10 --steps 50 --out $OUT/prof_old_10.json --trace-dir /tmp/trace_old >> $OUT/engine.log 2>&1); stamp "profile old 10"
 tail -n 4 /tmp/logs/*.log >> $OUT/engine.log
