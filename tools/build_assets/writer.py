@@ -101,7 +101,7 @@ def write_xml(key, pb, src, src_name, bodies, world_sites, excludes, pair_info):
   A(f'    <numeric name="initial_z" data="{fmt(pb["initial_z"])}"/>')
   # Bullet's dynamics use the MJCF joint axis as written (not normalised) while its kinematics
   # normalise it: a joint with |axis| = n moves as if its inertia were n^2 larger. The env
-  # reproduces this from these numbers (envdesign_jax/env.py, "axis norm").
+  # reproduces this from these numbers (envdesign_jax/env/physics.py, axis norm).
   for B in bodies.values():
     for j in B["joints"]:
       if abs(j["axis_norm"] - 1.0) > 1e-9:
