@@ -11,10 +11,13 @@ its kind (step or linear) is static.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import jax
 import jax.numpy as jnp
 from flax import struct
+
+from envdesign_jax.factors import EnvParams, check_values
 
 KINDS = ("step", "linear")
 
@@ -44,16 +47,31 @@ def _f(x):
 
 def step_schedule(start, end, at) -> Schedule:
   """``start`` for env steps < at, then ``end``."""
-  if float(at) < 0:
+  if not float(at) >= 0 or not math.isfinite(float(at)):
     raise ValueError(f"step_schedule: at must be >= 0 env steps, got {at!r}")
   return Schedule(_f(start), _f(end), _f(at), _f(at), kind="step")
 
 
 def linear_schedule(start, end, t0, t1) -> Schedule:
   """``start`` until t0, linear to ``end`` at t1, then ``end``."""
-  if not float(t1) >= float(t0) >= 0:
+  if not (float(t1) >= float(t0) >= 0 and math.isfinite(float(t1))):
     raise ValueError(f"linear_schedule: need 0 <= t0 <= t1 env steps, got t0={t0!r}, t1={t1!r}")
   return Schedule(_f(start), _f(end), _f(t0), _f(t1), kind="linear")
+
+
+def check(curriculum: dict[str, Schedule] | None) -> None:
+  """Raises a ValueError naming a schedule of an env factor (EnvParams) whose start or end value
+  is outside the factor's range (factors.PARAM_RANGES); other names (a toy env's params) and
+  traced values are not checked here (``apply`` names unknown factors)."""
+  names = {f.name for f in dataclasses.fields(EnvParams)}
+  for name, s in (curriculum or {}).items():
+    if name not in names:
+      continue
+    for which in ("start", "end"):
+      try:
+        check_values({name: getattr(s, which)}, what="curriculum factor")
+      except ValueError as e:
+        raise ValueError(f"curriculum {name}: {which} value: {e}") from None
 
 
 def apply(params, curriculum: dict[str, Schedule] | None, env_steps):
@@ -64,6 +82,7 @@ def apply(params, curriculum: dict[str, Schedule] | None, env_steps):
   unknown = set(curriculum) - names
   if unknown:
     raise ValueError(f"curriculum for unknown factor(s) {sorted(unknown)}; known: {sorted(names)}")
+  check(curriculum)
   return params.replace(**{k: s(env_steps).astype(jnp.float32) for k, s in curriculum.items()})
 
 

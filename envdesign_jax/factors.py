@@ -15,6 +15,7 @@ import math
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from flax import struct
 
 CONTROL_MODES = ("torque", "pd")
@@ -86,28 +87,86 @@ PARAM_RANGES = {
 }
 
 
+def check_values(values: dict, what: str = "env factor") -> None:
+  """Raises a ValueError naming the first value of ``values`` ({factor: scalar or array}) that is
+  unknown or outside its range (PARAM_RANGES); traced values (inside jit) are not checked."""
+  fields = {f.name for f in dataclasses.fields(EnvParams)}
+  unknown = set(values) - fields
+  if unknown:
+    raise ValueError(f"unknown {what}(s) {sorted(unknown)}; known: {sorted(fields)}")
+  for name, v in values.items():
+    if isinstance(v, jax.core.Tracer):
+      continue
+    try:
+      a = np.asarray(jax.device_get(v), dtype=np.float64)
+    except (TypeError, ValueError):
+      raise ValueError(f"{name} must be {PARAM_RANGES[name][2]}, got {v!r}") from None
+    lo, hi, allowed = PARAM_RANGES[name]
+    ok = bool(np.all(np.isfinite(a))) and bool(np.all(a >= lo)) and bool(np.all(a <= hi))
+    if name in ("torque_scale", "phase_period"):
+      ok = ok and bool(np.all(a > 0))
+    if not ok:
+      shown = v if isinstance(v, (int, float, str)) else a.tolist()
+      raise ValueError(f"{name} must be {allowed}, got {shown!r}")
+
+
+def _checked_replace(self, **updates) -> EnvParams:
+  """``dataclasses.replace`` with every concrete new value range-checked (check_values)."""
+  check_values(updates)
+  return dataclasses.replace(self, **updates)
+
+
+# EnvParams.replace checks what it sets (flax's struct.dataclass installs an unchecked one): a
+# batch built as in the README, ``batch.replace(kappa=...)``, refuses out-of-range values
+EnvParams.replace = _checked_replace
+
 def make_params(**values) -> EnvParams:
   """Builds EnvParams from python scalars (or arrays, for a batch), checking each value's range.
 
   Raises a ValueError that names the bad value and what is allowed.
   """
-  fields = {f.name for f in dataclasses.fields(EnvParams)}
-  unknown = set(values) - fields
-  if unknown:
-    raise ValueError(f"unknown env factor(s) {sorted(unknown)}; known: {sorted(fields)}")
-  out = {}
-  for name, v in values.items():
-    arr = jnp.asarray(v, dtype=jnp.float32)
-    if not isinstance(v, jax.core.Tracer):
-      lo, hi, what = PARAM_RANGES[name]
-      a = jax.device_get(arr)
-      ok = bool(jnp.all(jnp.isfinite(a))) and bool(jnp.all(a >= lo)) and bool(jnp.all(a <= hi))
-      if name in ("torque_scale", "phase_period"):
-        ok = ok and bool(jnp.all(a > 0))
-      if not ok:
-        raise ValueError(f"{name} must be {what}, got {v!r}")
-    out[name] = arr
+  check_values(values)
   defaults = EnvParams()
-  full = {f: jnp.asarray(getattr(defaults, f), jnp.float32) for f in fields}
-  full.update(out)
+  full = {f.name: jnp.asarray(getattr(defaults, f.name), jnp.float32)
+          for f in dataclasses.fields(EnvParams)}
+  full.update({k: jnp.asarray(v, jnp.float32) for k, v in values.items()})
   return EnvParams(**full)
+
+
+def with_values(params: EnvParams, **values) -> EnvParams:
+  """``params`` with ``values`` set, each range-checked (the checked ``params.replace``)."""
+  check_values(values)
+  return params.replace(**{k: jnp.asarray(v, jnp.float32) for k, v in values.items()})
+
+
+EnvParams.with_values = with_values     # params.with_values(kappa=0.5)
+
+
+def batch_params(env_or_params, n: int | None = None, **values) -> EnvParams:
+  """A batch of params for vmap: ``env.default_params`` (or ``params``) with every leaf broadcast
+  to a leading axis of ``n`` (default: the length of the given values), and ``values`` (each a
+  scalar or [n] sequence) set, range-checked::
+
+      batch = batch_params(env, kappa=[0.0, 0.5, 1.0])          # 3 conditions
+      batch = batch_params(env, 16, torque_scale=jnp.linspace(0.6, 1.6, 16))
+  """
+  params = getattr(env_or_params, "default_params", env_or_params)
+  check_values(values)
+  arrays = {k: jnp.asarray(v, jnp.float32) for k, v in values.items()}
+  for k, a in arrays.items():
+    if a.ndim > 1:
+      raise ValueError(f"batch_params: {k} must be a scalar or a 1-d sequence, got shape "
+                       f"{a.shape}")
+  sizes = {a.shape[0] for a in arrays.values() if a.ndim == 1}
+  if n is not None:
+    sizes.add(int(n))
+  if len(sizes) != 1:
+    raise ValueError(f"batch_params: the batch size must be given (n) or be the one length of "
+                     f"the values, got lengths {sorted(sizes) or 'none'}")
+  size = sizes.pop()
+  if size < 1:
+    raise ValueError(f"batch_params: the batch size must be >= 1, got {size}")
+  full = {f.name: getattr(params, f.name) for f in dataclasses.fields(params)}
+  full.update(arrays)
+  return EnvParams(**{k: jnp.broadcast_to(jnp.asarray(v, jnp.float32), (size,))
+                      for k, v in full.items()})

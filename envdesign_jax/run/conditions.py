@@ -12,7 +12,7 @@ from collections.abc import Sequence
 import jax
 import jax.numpy as jnp
 
-from envdesign_jax.factors import EnvParams, make_params
+from envdesign_jax.factors import EnvParams, with_values
 from envdesign_jax.td3 import TRACED_FIELDS, TD3Config, agent_params
 
 
@@ -21,9 +21,9 @@ def _param_fields(params) -> list[str]:
 
 
 def _with(params, values: dict):
-  """``params`` with ``values`` replaced, range-checked by factors.make_params for EnvParams."""
-  if values and isinstance(params, EnvParams):
-    make_params(**values)                          # raises a ValueError naming a bad value
+  """``params`` with ``values`` set, range-checked (factors.with_values for EnvParams)."""
+  if isinstance(params, EnvParams):
+    return with_values(params, **values)           # raises a ValueError naming a bad value
   return params.replace(**{k: jnp.asarray(v, jnp.float32) for k, v in values.items()})
 
 

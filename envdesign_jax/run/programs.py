@@ -39,8 +39,9 @@ def curriculum_specs(curriculum: dict | None) -> dict:
   """{factor: schedule text} from {factor: Schedule or its text}; checks every schedule."""
   out = {}
   for k, v in (curriculum or {}).items():
-    out[k] = curriculum_lib.spec(v if isinstance(v, curriculum_lib.Schedule)
-                                 else curriculum_lib.parse(v))
+    schedule = v if isinstance(v, curriculum_lib.Schedule) else curriculum_lib.parse(v)
+    curriculum_lib.check({k: schedule})
+    out[k] = curriculum_lib.spec(schedule)
   return out
 
 

@@ -13,7 +13,39 @@ import math
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from flax import struct
+
+# what each traced agent field allows: (lo, hi, in words); checked in TD3Config and agent_params
+TRACED_RANGES = {
+    "discount": (0.0, 1.0, "a number in [0, 1]"),
+    "tau": (0.0, 1.0, "a number in [0, 1]"),
+    "actor_lr": (0.0, math.inf, "a finite number >= 0"),
+    "critic_lr": (0.0, math.inf, "a finite number >= 0"),
+    "expl_noise": (0.0, math.inf, "a finite number >= 0"),
+    "policy_noise": (0.0, math.inf, "a finite number >= 0"),
+    "noise_clip": (0.0, math.inf, "a finite number >= 0"),
+    "infinite_bootstrap": (0.0, 1.0, "true or false (1 or 0)"),
+}
+
+
+def check_agent_values(values: dict) -> None:
+  """Raises a ValueError naming the first traced agent value (scalar or array) outside its range
+  (TRACED_RANGES); values traced inside jit are not checked."""
+  for name, v in values.items():
+    if isinstance(v, jax.core.Tracer):
+      continue
+    lo, hi, allowed = TRACED_RANGES[name]
+    try:
+      a = np.asarray(jax.device_get(v), dtype=np.float64)
+    except (TypeError, ValueError):
+      raise ValueError(f"{name} must be {allowed}, got {v!r}") from None
+    ok = bool(np.all(np.isfinite(a)) and np.all(a >= lo) and np.all(a <= hi))
+    if name == "infinite_bootstrap":
+      ok = ok and bool(np.all((a == 0) | (a == 1)))
+    if not ok:
+      shown = v if isinstance(v, (int, float, str)) else a.tolist()
+      raise ValueError(f"{name} must be {allowed}, got {shown!r}")
 
 
 def _field(default, kind: str, help: str, flag: str | None = "", preset: bool = False):
@@ -85,12 +117,7 @@ class TD3Config:
          f"hidden_sizes must be one or more positive ints, got {self.hidden_sizes!r}")
     need(isinstance(self.extra_dims, int) and self.extra_dims >= 0,
          f"extra_dims must be an int >= 0, got {self.extra_dims!r}")
-    for name, lo, hi in (("discount", 0.0, 1.0), ("tau", 0.0, 1.0)):
-      v = getattr(self, name)
-      need(math.isfinite(v) and lo <= v <= hi, f"{name} must be in [{lo}, {hi}], got {v!r}")
-    for name in ("actor_lr", "critic_lr", "expl_noise", "policy_noise", "noise_clip"):
-      v = getattr(self, name)
-      need(math.isfinite(v) and v >= 0, f"{name} must be a finite number >= 0, got {v!r}")
+    check_agent_values({k: getattr(self, k) for k in TRACED_RANGES})
 
   def to_dict(self) -> dict:
     d = dataclasses.asdict(self)
@@ -121,6 +148,7 @@ def agent_params(config: TD3Config, **overrides) -> AgentParams:
   unknown = set(overrides) - set(TRACED_FIELDS)
   if unknown:
     raise ValueError(f"unknown agent parameter(s) {sorted(unknown)}; traced: {TRACED_FIELDS}")
+  check_agent_values(overrides)
   vals.update(overrides)
   vals = {k: jnp.asarray(v, jnp.float32) for k, v in vals.items()}
   shape = jnp.broadcast_shapes(*(v.shape for v in vals.values()))
