@@ -38,7 +38,13 @@
     out of its range (the Ant's ankles load at 0, outside their ranges, and stay there unless
     driven back). Zero stiffness reproduces that; the damping stops the motion in ~1 timestep.
   - margin 0 (Bullet's 1 mm collision margin is not reproduced: it would only add MJX contacts
-    that are inactive).
+    that are inactive), except on the foot geoms (robot.foot_list): margin = gap = d, Bullet's
+    contact breaking threshold of that link (0.02 x its local AABB's |centre| + |half-extent|),
+    the distance below which the originals flag the foot as touching. MuJoCo reports such a
+    contact from distance d on and, margin = gap, applies force only on penetration. MJX's JAX
+    collision driver ignores gap (its includemargin is the margin), so the env reads d from
+    geom_margin and hands MJX margin - gap (= 0) and gap 0 (envdesign_jax/env/model.py); MJX
+    still reports the signed distance of every candidate pair, which the flags compare with d.
   - Self collision: PyBullet loads with URDF_USE_SELF_COLLISION | ..._EXCLUDE_ALL_PARENTS and
     Bullet requires both (group & mask) tests; MuJoCo filters only (weld-)parent/child pairs, so
     <contact><exclude> lists every ancestor/descendant pair MuJoCo would otherwise let collide.
@@ -90,7 +96,7 @@
           <body name="front_left_foot" pos="0.20000000298 0.20000000298 0">
             <joint name="ankle_1" type="hinge" pos="0 0 0" axis="-0.707106781187 0.707106781187 0" range="0.523598775598 1.74532925199"/>
             <inertial pos="0.20000000298 0.20000000298 0" quat="1 0 0 0" mass="13.5184404238" diaginertia="0.526317948669 0.526317948669 0.922858873138"/>
-            <geom name="left_ankle_geom" contype="1" conaffinity="0" friction="1.2 0.005 0.0001" type="capsule" size="0.08" fromto="2.98023222767e-08 2.98023222767e-08 0 0.400000029802 0.400000029802 0"/>
+            <geom name="left_ankle_geom" contype="1" conaffinity="0" friction="1.2 0.005 0.0001" margin="0.00936376" gap="0.00936376" type="capsule" size="0.08" fromto="2.98023222767e-08 2.98023222767e-08 0 0.400000029802 0.400000029802 0"/>
             <site name="part:link0_5" pos="0 0 0" size="0.01"/>
             <site name="part:front_left_foot" pos="0.20000000298 0.20000000298 0" size="0.01"/>
           </body>
@@ -109,7 +115,7 @@
           <body name="front_right_foot" pos="-0.20000000298 0.20000000298 0">
             <joint name="ankle_2" type="hinge" pos="0 0 0" axis="0.707106781187 0.707106781187 0" range="-1.74532925199 -0.523598775598"/>
             <inertial pos="-0.20000000298 0.20000000298 0" quat="1 0 0 0" mass="13.5184404238" diaginertia="0.526317948669 0.526317948669 0.922858873138"/>
-            <geom name="right_ankle_geom" contype="1" conaffinity="0" friction="1.2 0.005 0.0001" type="capsule" size="0.08" fromto="-2.98023222767e-08 2.98023222767e-08 0 -0.400000029802 0.400000029802 0"/>
+            <geom name="right_ankle_geom" contype="1" conaffinity="0" friction="1.2 0.005 0.0001" margin="0.00936376" gap="0.00936376" type="capsule" size="0.08" fromto="-2.98023222767e-08 2.98023222767e-08 0 -0.400000029802 0.400000029802 0"/>
             <site name="part:link0_10" pos="0 0 0" size="0.01"/>
             <site name="part:front_right_foot" pos="-0.20000000298 0.20000000298 0" size="0.01"/>
           </body>
@@ -128,7 +134,7 @@
           <body name="left_back_foot" pos="-0.20000000298 -0.20000000298 0">
             <joint name="ankle_3" type="hinge" pos="0 0 0" axis="-0.707106781187 0.707106781187 0" range="-1.74532925199 -0.523598775598"/>
             <inertial pos="-0.20000000298 -0.20000000298 0" quat="1 0 0 0" mass="13.5184404238" diaginertia="0.526317948669 0.526317948669 0.922858873138"/>
-            <geom name="third_ankle_geom" contype="1" conaffinity="0" friction="1.2 0.005 0.0001" type="capsule" size="0.08" fromto="-2.98023222767e-08 -2.98023222767e-08 0 -0.400000029802 -0.400000029802 0"/>
+            <geom name="third_ankle_geom" contype="1" conaffinity="0" friction="1.2 0.005 0.0001" margin="0.00936376" gap="0.00936376" type="capsule" size="0.08" fromto="-2.98023222767e-08 -2.98023222767e-08 0 -0.400000029802 -0.400000029802 0"/>
             <site name="part:link0_15" pos="0 0 0" size="0.01"/>
             <site name="part:left_back_foot" pos="-0.20000000298 -0.20000000298 0" size="0.01"/>
           </body>
@@ -147,7 +153,7 @@
           <body name="right_back_foot" pos="0.20000000298 -0.20000000298 0">
             <joint name="ankle_4" type="hinge" pos="0 0 0" axis="0.707106781187 0.707106781187 0" range="0.523598775598 1.74532925199"/>
             <inertial pos="0.20000000298 -0.20000000298 0" quat="1 0 0 0" mass="13.5184404238" diaginertia="0.526317948669 0.526317948669 0.922858873138"/>
-            <geom name="fourth_ankle_geom" contype="1" conaffinity="0" friction="1.2 0.005 0.0001" type="capsule" size="0.08" fromto="2.98023222767e-08 -2.98023222767e-08 0 0.400000029802 -0.400000029802 0"/>
+            <geom name="fourth_ankle_geom" contype="1" conaffinity="0" friction="1.2 0.005 0.0001" margin="0.00936376" gap="0.00936376" type="capsule" size="0.08" fromto="2.98023222767e-08 -2.98023222767e-08 0 0.400000029802 -0.400000029802 0"/>
             <site name="part:link0_20" pos="0 0 0" size="0.01"/>
             <site name="part:right_back_foot" pos="0.20000000298 -0.20000000298 0" size="0.01"/>
           </body>

@@ -38,7 +38,13 @@
     out of its range (the Ant's ankles load at 0, outside their ranges, and stay there unless
     driven back). Zero stiffness reproduces that; the damping stops the motion in ~1 timestep.
   - margin 0 (Bullet's 1 mm collision margin is not reproduced: it would only add MJX contacts
-    that are inactive).
+    that are inactive), except on the foot geoms (robot.foot_list): margin = gap = d, Bullet's
+    contact breaking threshold of that link (0.02 x its local AABB's |centre| + |half-extent|),
+    the distance below which the originals flag the foot as touching. MuJoCo reports such a
+    contact from distance d on and, margin = gap, applies force only on penetration. MJX's JAX
+    collision driver ignores gap (its includemargin is the margin), so the env reads d from
+    geom_margin and hands MJX margin - gap (= 0) and gap 0 (envdesign_jax/env/model.py); MJX
+    still reports the signed distance of every candidate pair, which the flags compare with d.
   - Self collision: PyBullet loads with URDF_USE_SELF_COLLISION | ..._EXCLUDE_ALL_PARENTS and
     Bullet requires both (group & mask) tests; MuJoCo filters only (weld-)parent/child pairs, so
     <contact><exclude> lists every ancestor/descendant pair MuJoCo would otherwise let collide.
@@ -82,19 +88,19 @@
       <body name="bthigh" pos="-0.5 0 0">
         <joint name="bthigh" type="hinge" pos="0 0 0" axis="0 1 0" range="-0.52 1.05"/>
         <inertial pos="0 0 0" quat="1 0 0 0" mass="2.33552695372" diaginertia="0.026652967212 0.0432892117621 0.0199308945857"/>
-        <geom name="bthigh" contype="1" conaffinity="0" friction="0.64 0.005 0.0001" type="capsule" size="0.046 0.145" pos="0.1 0 -0.13" quat="0.323289566864 0 0.946300087687 0"/>
+        <geom name="bthigh" contype="1" conaffinity="0" friction="0.64 0.005 0.0001" margin="0.00808529" gap="0.00808529" type="capsule" size="0.046 0.145" pos="0.1 0 -0.13" quat="0.323289566864 0 0.946300087687 0"/>
         <site name="part:link0_6" pos="0 0 0" size="0.01"/>
         <site name="part:bthigh" pos="0 0 0" size="0.01"/>
         <body name="bshin" pos="0.159999996424 0 -0.25">
           <joint name="bshin" type="hinge" pos="0 0 0" axis="0 1 0" range="-0.785 0.785"/>
           <inertial pos="0 0 0" quat="1 0 0 0" mass="2.40200318925" diaginertia="0.0148346239108 0.0439253314882 0.0324791334228"/>
-          <geom name="bshin" contype="1" conaffinity="0" friction="0.64 0.005 0.0001" type="capsule" size="0.046 0.15" pos="-0.14 0 -0.07" quat="0.527619931548 0 -0.849480551768 0"/>
+          <geom name="bshin" contype="1" conaffinity="0" friction="0.64 0.005 0.0001" margin="0.00790446" gap="0.00790446" type="capsule" size="0.046 0.15" pos="-0.14 0 -0.07" quat="0.527619931548 0 -0.849480551768 0"/>
           <site name="part:link0_8" pos="0 0 0" size="0.01"/>
           <site name="part:bshin" pos="0 0 0" size="0.01"/>
           <body name="bfoot" pos="-0.280000001192 0 -0.139999985695">
             <joint name="bfoot" type="hinge" pos="0 0 0" axis="0 1 0" range="-0.4 0.785"/>
             <inertial pos="0 0 -1.49011611938e-08" quat="1 0 0 0" mass="10" diaginertia="0.0792770807607 0.0944602360214 0.0292898219823"/>
-            <geom name="bfoot" contype="1" conaffinity="0" friction="0.64 0.005 0.0001" type="capsule" size="0.046 0.094" pos="0.03 0 -0.097" quat="0.990901331205 0 -0.134590311007 0"/>
+            <geom name="bfoot" contype="1" conaffinity="0" friction="0.64 0.005 0.0001" margin="0.00552088" gap="0.00552088" type="capsule" size="0.046 0.094" pos="0.03 0 -0.097" quat="0.990901331205 0 -0.134590311007 0"/>
             <site name="part:link0_10" pos="0 0 -1.49011611938e-08" size="0.01"/>
             <site name="part:bfoot" pos="0 0 -1.49011611938e-08" size="0.01"/>
           </body>
@@ -103,19 +109,19 @@
       <body name="fthigh" pos="0.5 0 0">
         <joint name="fthigh" type="hinge" pos="0 0 0" axis="0 1 0" range="-1.5 0.8"/>
         <inertial pos="0 0 0" quat="1 0 0 0" mass="2.17598438469" diaginertia="0.0245667605589 0.0350761960069 0.0135790240986"/>
-        <geom name="fthigh" contype="1" conaffinity="0" friction="0.64 0.005 0.0001" type="capsule" size="0.046 0.133" pos="-0.07 0 -0.12" quat="0.966389978135 0 0.257080551892 0"/>
+        <geom name="fthigh" contype="1" conaffinity="0" friction="0.64 0.005 0.0001" margin="0.00727182" gap="0.00727182" type="capsule" size="0.046 0.133" pos="-0.07 0 -0.12" quat="0.966389978135 0 0.257080551892 0"/>
         <site name="part:link0_12" pos="0 0 0" size="0.01"/>
         <site name="part:fthigh" pos="0 0 0" size="0.01"/>
         <body name="fshin" pos="-0.139999985695 0 -0.240000009537">
           <joint name="fshin" type="hinge" pos="0 0 0" axis="0 1 0" range="-1.2 1.1"/>
           <inertial pos="-1.49011611938e-08 0 1.49011611938e-08" quat="1 0 0 0" mass="1.81701340625" diaginertia="0.0151692752202 0.023169122181 0.0105630472159"/>
-          <geom name="fshin" contype="1" conaffinity="0" friction="0.64 0.005 0.0001" type="capsule" size="0.046 0.106" pos="0.065 0 -0.09" quat="0.955336489126 0 -0.295520206661 0"/>
+          <geom name="fshin" contype="1" conaffinity="0" friction="0.64 0.005 0.0001" margin="0.0062388" gap="0.0062388" type="capsule" size="0.046 0.106" pos="0.065 0 -0.09" quat="0.955336489126 0 -0.295520206661 0"/>
           <site name="part:link0_14" pos="-1.49011611938e-08 0 1.49011611938e-08" size="0.01"/>
           <site name="part:fshin" pos="-1.49011611938e-08 0 1.49011611938e-08" size="0.01"/>
           <body name="ffoot" pos="0.129999995232 0 -0.180000007153">
             <joint name="ffoot" type="hinge" pos="0 0 0" axis="0 1 0" range="-3.1 -0.3"/>
             <inertial pos="-1.49011611938e-08 0 1.49011611938e-08" quat="1 0 0 0" mass="10" diaginertia="0.0564330965639 0.0850624048683 0.042735975026"/>
-            <geom name="ffoot" contype="1" conaffinity="0" friction="0.64 0.005 0.0001" type="capsule" size="0.046 0.07" pos="0.045 0 -0.07" quat="0.955336489126 0 -0.295520206661 0"/>
+            <geom name="ffoot" contype="1" conaffinity="0" friction="0.64 0.005 0.0001" margin="0.00498907" gap="0.00498907" type="capsule" size="0.046 0.07" pos="0.045 0 -0.07" quat="0.955336489126 0 -0.295520206661 0"/>
             <site name="part:link0_16" pos="-1.49011611938e-08 0 1.49011611938e-08" size="0.01"/>
             <site name="part:ffoot" pos="-1.49011611938e-08 0 1.49011611938e-08" size="0.01"/>
           </body>

@@ -38,7 +38,13 @@
     out of its range (the Ant's ankles load at 0, outside their ranges, and stay there unless
     driven back). Zero stiffness reproduces that; the damping stops the motion in ~1 timestep.
   - margin 0 (Bullet's 1 mm collision margin is not reproduced: it would only add MJX contacts
-    that are inactive).
+    that are inactive), except on the foot geoms (robot.foot_list): margin = gap = d, Bullet's
+    contact breaking threshold of that link (0.02 x its local AABB's |centre| + |half-extent|),
+    the distance below which the originals flag the foot as touching. MuJoCo reports such a
+    contact from distance d on and, margin = gap, applies force only on penetration. MJX's JAX
+    collision driver ignores gap (its includemargin is the margin), so the env reads d from
+    geom_margin and hands MJX margin - gap (= 0) and gap 0 (envdesign_jax/env/model.py); MJX
+    still reports the signed distance of every candidate pair, which the flags compare with d.
   - Self collision: PyBullet loads with URDF_USE_SELF_COLLISION | ..._EXCLUDE_ALL_PARENTS and
     Bullet requires both (group & mask) tests; MuJoCo filters only (weld-)parent/child pairs, so
     <contact><exclude> lists every ancestor/descendant pair MuJoCo would otherwise let collide.
@@ -93,7 +99,7 @@
           <body name="foot" pos="0 0 -0.500000022352">
             <joint name="foot_joint" type="hinge" pos="0 0 0" axis="0 -1 0" range="-0.785398163397 0.785398163397"/>
             <inertial pos="0.0649999976158 0 0" quat="1 0 0 0" mass="5.31557435024" diaginertia="0.0354371613844 0.171914524423 0.171914524423"/>
-            <geom name="foot_geom" contype="1" conaffinity="1" friction="0.64 0.005 0.0001" type="capsule" size="0.06" fromto="-0.13 0 -1.49011614159e-09 0.26 0 -1.49011608608e-09"/>
+            <geom name="foot_geom" contype="1" conaffinity="1" friction="0.64 0.005 0.0001" margin="0.00654294" gap="0.00654294" type="capsule" size="0.06" fromto="-0.13 0 -1.49011614159e-09 0.26 0 -1.49011608608e-09"/>
             <site name="part:link0_10" pos="0 0 0" size="0.01"/>
             <site name="part:foot" pos="0.0649999976158 0 0" size="0.01"/>
           </body>

@@ -38,7 +38,13 @@
     out of its range (the Ant's ankles load at 0, outside their ranges, and stay there unless
     driven back). Zero stiffness reproduces that; the damping stops the motion in ~1 timestep.
   - margin 0 (Bullet's 1 mm collision margin is not reproduced: it would only add MJX contacts
-    that are inactive).
+    that are inactive), except on the foot geoms (robot.foot_list): margin = gap = d, Bullet's
+    contact breaking threshold of that link (0.02 x its local AABB's |centre| + |half-extent|),
+    the distance below which the originals flag the foot as touching. MuJoCo reports such a
+    contact from distance d on and, margin = gap, applies force only on penetration. MJX's JAX
+    collision driver ignores gap (its includemargin is the margin), so the env reads d from
+    geom_margin and hands MJX margin - gap (= 0) and gap 0 (envdesign_jax/env/model.py); MJX
+    still reports the signed distance of every candidate pair, which the flags compare with d.
   - Self collision: PyBullet loads with URDF_USE_SELF_COLLISION | ..._EXCLUDE_ALL_PARENTS and
     Bullet requires both (group & mask) tests; MuJoCo filters only (weld-)parent/child pairs, so
     <contact><exclude> lists every ancestor/descendant pair MuJoCo would otherwise let collide.
@@ -113,7 +119,7 @@
               <site name="part:right_shin" pos="0.00135998398006 1.86264514923e-09 -0.169994562401" size="0.01"/>
               <body name="right_foot" pos="0.00375995515119 1.86264514923e-09 -0.469984944596">
                 <inertial pos="0 0 0" quat="0.999992000031 0 -0.00399998419005 0" mass="1.76714586764" diaginertia="0.00662679700367 0.00662679700367 0.00662679700367"/>
-                <geom name="right_foot" contype="1" conaffinity="1" friction="0.64 0.005 0.0001" type="sphere" size="0.075" pos="-0.000799990556374 -1.86264514923e-09 0.099996795986"/>
+                <geom name="right_foot" contype="1" conaffinity="1" friction="0.64 0.005 0.0001" margin="0.00459808" gap="0.00459808" type="sphere" size="0.075" pos="-0.000799990556374 -1.86264514923e-09 0.099996795986"/>
                 <site name="part:right_foot" pos="0 0 0" size="0.01"/>
               </body>
             </body>
@@ -136,7 +142,7 @@
               <site name="part:left_shin" pos="0.00135998398006 -1.86264514923e-09 -0.169994562401" size="0.01"/>
               <body name="left_foot" pos="0.00375995515119 -1.86264514923e-09 -0.469984944596">
                 <inertial pos="0 0 0" quat="0.999992000031 0 -0.00399998419005 0" mass="1.76714586764" diaginertia="0.00662679700367 0.00662679700367 0.00662679700367"/>
-                <geom name="left_foot" contype="1" conaffinity="1" friction="0.64 0.005 0.0001" type="sphere" size="0.075" pos="-0.000799990556374 1.86264514923e-09 0.099996795986"/>
+                <geom name="left_foot" contype="1" conaffinity="1" friction="0.64 0.005 0.0001" margin="0.00459808" gap="0.00459808" type="sphere" size="0.075" pos="-0.000799990556374 1.86264514923e-09 0.099996795986"/>
                 <site name="part:left_foot" pos="0 0 0" size="0.01"/>
               </body>
             </body>

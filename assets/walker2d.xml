@@ -38,7 +38,13 @@
     out of its range (the Ant's ankles load at 0, outside their ranges, and stay there unless
     driven back). Zero stiffness reproduces that; the damping stops the motion in ~1 timestep.
   - margin 0 (Bullet's 1 mm collision margin is not reproduced: it would only add MJX contacts
-    that are inactive).
+    that are inactive), except on the foot geoms (robot.foot_list): margin = gap = d, Bullet's
+    contact breaking threshold of that link (0.02 x its local AABB's |centre| + |half-extent|),
+    the distance below which the originals flag the foot as touching. MuJoCo reports such a
+    contact from distance d on and, margin = gap, applies force only on penetration. MJX's JAX
+    collision driver ignores gap (its includemargin is the margin), so the env reads d from
+    geom_margin and hands MJX margin - gap (= 0) and gap 0 (envdesign_jax/env/model.py); MJX
+    still reports the signed distance of every candidate pair, which the flags compare with d.
   - Self collision: PyBullet loads with URDF_USE_SELF_COLLISION | ..._EXCLUDE_ALL_PARENTS and
     Bullet requires both (group & mask) tests; MuJoCo filters only (weld-)parent/child pairs, so
     <contact><exclude> lists every ancestor/descendant pair MuJoCo would otherwise let collide.
@@ -93,7 +99,7 @@
           <body name="foot" pos="0 0 -0.500000022352">
             <joint name="foot_joint" type="hinge" pos="0 0 0" axis="0 -1 0" range="-0.785398163397 0.785398163397"/>
             <inertial pos="0.10000000149 0 0" quat="1 0 0 0" mass="3.16672526674" diaginertia="0.021111501212 0.0527787542254 0.0527787542254"/>
-            <geom name="foot_geom" contype="1" conaffinity="0" friction="0.64 0.005 0.0001" type="capsule" size="0.06" fromto="0 0 -1.49011612771e-09 0.2 0 -1.49011609996e-09"/>
+            <geom name="foot_geom" contype="1" conaffinity="0" friction="0.64 0.005 0.0001" margin="0.00489898" gap="0.00489898" type="capsule" size="0.06" fromto="0 0 -1.49011612771e-09 0.2 0 -1.49011609996e-09"/>
             <site name="part:link0_10" pos="0 0 0" size="0.01"/>
             <site name="part:foot" pos="0.10000000149 0 0" size="0.01"/>
           </body>
@@ -114,7 +120,7 @@
           <body name="foot_left" pos="0 0 -0.500000022352">
             <joint name="foot_left_joint" type="hinge" pos="0 0 0" axis="0 -1 0" range="-0.785398163397 0.785398163397"/>
             <inertial pos="0.10000000149 0 0" quat="1 0 0 0" mass="3.16672526674" diaginertia="0.021111501212 0.0527787542254 0.0527787542254"/>
-            <geom name="foot_left_geom" contype="1" conaffinity="0" friction="0.64 0.005 0.0001" type="capsule" size="0.06" fromto="0 0 -1.49011612771e-09 0.2 0 -1.49011609996e-09"/>
+            <geom name="foot_left_geom" contype="1" conaffinity="0" friction="0.64 0.005 0.0001" margin="0.00489898" gap="0.00489898" type="capsule" size="0.06" fromto="0 0 -1.49011612771e-09 0.2 0 -1.49011609996e-09"/>
             <site name="part:link0_16" pos="0 0 0" size="0.01"/>
             <site name="part:foot_left" pos="0.10000000149 0 0" size="0.01"/>
           </body>

@@ -16,10 +16,14 @@ import jax.numpy as jnp
 from mujoco import mjx
 
 from envdesign_jax import observation
-from envdesign_jax.env.model import Model
+from envdesign_jax.env.model import CONTACT_DIST, Model
 
-# A contact counts as touching when MuJoCo's signed distance is below this (m).
-CONTACT_DIST = 0.0
+__all__ = ["CONTACT_DIST", "Readings", "feet_contact", "joint_xyz", "kinematic_readings",
+           "refresh"]
+
+# A foot counts as touching the floor when MuJoCo's signed distance is below that foot geom's flag
+# distance (Model.geom_flag_dist: the foot geoms' margin = gap in the asset, Bullet's contact
+# breaking threshold of the link, issue 11); geoms without margin = gap use CONTACT_DIST (0 m).
 
 
 class Readings(NamedTuple):
@@ -64,16 +68,17 @@ def kinematic_readings(model: Model, d, d_lag=None) -> Readings:
 
 
 def feet_contact(model: Model, d):
-  """[n_feet] 1.0 where a foot touches the floor (signed distance < CONTACT_DIST) in ``d``'s
-  contacts (those of the last collision pass)."""
+  """[n_feet] 1.0 where a foot touches the floor in ``d``'s contacts (those of the last collision
+  pass): signed distance below the geom's flag distance, as Bullet keeps a manifold point (and the
+  originals flag the foot) below the link's contact breaking threshold."""
   m = model
   c = d._impl.contact
   if c.dist.shape[0] == 0:
     return jnp.zeros((m.foot_of_geom.shape[1],), jnp.float32)
-  touching = c.dist < CONTACT_DIST
   g1, g2 = c.geom1, c.geom2
   with_floor = (g1 == m.floor_geom) | (g2 == m.floor_geom)
   other = jnp.where(g1 == m.floor_geom, g2, g1)
+  touching = c.dist < jnp.asarray(m.geom_flag_dist)[other]
   hit = (touching & with_floor)[:, None] & jnp.asarray(m.foot_of_geom)[other]
   return jnp.any(hit, axis=0).astype(jnp.float32)
 

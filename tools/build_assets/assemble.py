@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from tools.build_assets.options import FLOOR_LATERAL_FRICTION, BuildError, check
+from tools.build_assets.options import (
+  BULLET_BREAKING_THRESHOLD,
+  BULLET_CONVEX_MARGIN,
+  FLOOR_LATERAL_FRICTION,
+  BuildError,
+  check,
+)
 
 
 def is_real(link):
@@ -112,6 +118,26 @@ def geom_world(B, g, coordinate):
   # source body frames are the world origin, so the "local" numbers are the global ones.
   fR, fpos = B["frame_R"], B["frame_pos"]
   return fpos + fR @ g["pos"], fR @ g["mat"]
+
+
+def flag_distance(B, coordinate):
+  """Bullet's contact breaking threshold (m) of body B's link against the floor, from its geoms in
+  the link's COM frame (options.BULLET_BREAKING_THRESHOLD): the originals' foot-flag distance."""
+  lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+  for g in B["src"]["geoms"]:
+    wpos, wR = geom_world(B, g, coordinate)
+    c = B["com_R"].T @ (wpos - B["com_pos"])
+    R = B["com_R"].T @ wR
+    r = g["radius"]
+    if g["type"] == "sphere":
+      e = np.full(3, r)
+    elif "fromto" in g:
+      e = np.abs(R[:, 2]) * g["halflen"] + r + BULLET_CONVEX_MARGIN
+    else:
+      e = np.abs(R) @ np.array([r, r, r + g["halflen"]])
+    lo, hi = np.minimum(lo, c - e), np.maximum(hi, c + e)
+  center, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+  return BULLET_BREAKING_THRESHOLD * float(np.linalg.norm(center) + np.linalg.norm(half))
 
 
 def floor_friction(bodies):

@@ -21,6 +21,23 @@ LIMIT_SOLREF = (0.0, -200.0)
 # (1-d)/d x the unconstrained acceleration / damping; d = 0.999 keeps that creep negligible.
 LIMIT_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
 FK_TOL = 1e-5   # m / rad: forward kinematics, MuJoCo vs PyBullet
+# Foot contact flags (issue 11). The originals flag a foot while Bullet keeps a contact manifold
+# point between it and the floor (robot_bases.BodyPart.contact_list = getContactPoints). Bullet adds
+# a point below, and drops it above, the manifold's contact breaking threshold, which with the
+# dispatcher's default CD_USE_RELATIVE_CONTACT_BREAKING_THRESHOLD is
+#   btCollisionShape::getContactBreakingThreshold(gContactBreakingThreshold)
+#     = gContactBreakingThreshold x getAngularMotionDisc()
+#     = 0.02 x (|AABB centre| + |AABB half-extent|)      (link-local AABB, COM frame)
+# of the link's compound shape (the floor's plane is unbounded: the link's value is the minimum).
+# The local AABB depends on how PyBullet's MJCF importer built the geom (measured, every foot to
+# 0.1 mm, by tools/measure_contact_flags.py):
+#   - fromto capsules (Hopper, Walker2D, Ant): the exact capsule bounds plus Bullet's default
+#     convex margin 0.04 on every half-extent;
+#   - pos/size capsules (HalfCheetah): btCapsuleShape's AABB, the box (r, r, r + halflength)
+#     rotated into the link frame (|R| (r, r, r+hl)), no extra margin;
+#   - spheres (Humanoid feet): the radius, no extra margin.
+BULLET_BREAKING_THRESHOLD = 0.02
+BULLET_CONVEX_MARGIN = 0.04
 
 
 class BuildError(RuntimeError):

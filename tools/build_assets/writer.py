@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tools.build_assets.assemble import floor_friction, geom_world
+from tools.build_assets.assemble import flag_distance, floor_friction, geom_world
 from tools.build_assets.options import (
   CONTACT_SOLIMP,
   CONTACT_SOLREF,
@@ -71,7 +71,13 @@ def write_xml(key, pb, src, src_name, bodies, world_sites, excludes, pair_info):
     out of its range (the Ant's ankles load at 0, outside their ranges, and stay there unless
     driven back). Zero stiffness reproduces that; the damping stops the motion in ~1 timestep.
   - margin 0 (Bullet's 1 mm collision margin is not reproduced: it would only add MJX contacts
-    that are inactive).
+    that are inactive), except on the foot geoms (robot.foot_list): margin = gap = d, Bullet's
+    contact breaking threshold of that link (0.02 x its local AABB's |centre| + |half-extent|),
+    the distance below which the originals flag the foot as touching. MuJoCo reports such a
+    contact from distance d on and, margin = gap, applies force only on penetration. MJX's JAX
+    collision driver ignores gap (its includemargin is the margin), so the env reads d from
+    geom_margin and hands MJX margin - gap (= 0) and gap 0 (envdesign_jax/env/model.py); MJX
+    still reports the signed distance of every candidate pair, which the flags compare with d.
   - Self collision: PyBullet loads with URDF_USE_SELF_COLLISION | ..._EXCLUDE_ALL_PARENTS and
     Bullet requires both (group & mask) tests; MuJoCo filters only (weld-)parent/child pairs, so
     <contact><exclude> lists every ancestor/descendant pair MuJoCo would otherwise let collide.
@@ -131,6 +137,9 @@ def write_xml(key, pb, src, src_name, bodies, world_sites, excludes, pair_info):
       fr = FLOOR_LATERAL_FRICTION * g["friction"]
       common = (f'name="{g["name"]}" contype="{g["contype"]}" conaffinity="{g["conaffinity"]}" '
                 f'friction="{fr:.6g} 0.005 0.0001"')
+      if B["name"] in pb["feet"]:
+        fd = flag_distance(B, src["coordinate"])
+        common += f' margin="{fd:.6g}" gap="{fd:.6g}"'
       if g["type"] == "sphere":
         A(f'{pad}  <geom {common} type="sphere" size="{fmt(g["radius"])}" '
           f'pos="{fmt(wpos - B["pos"])}"/>')
