@@ -136,6 +136,10 @@ def build_parser() -> argparse.ArgumentParser:
                       f"({_presets('segment_evals')})")
   g.add_argument("--max-periods", type=int, default=None,
                  help="stop after this many evaluation periods (resume later by rerunning)")
+  g.add_argument("--max-minutes", type=float, default=None,
+                 help="stop at the last segment boundary that keeps this call within this many "
+                      "minutes of wall time, compile included (for a lent machine; resume "
+                      "later by rerunning)")
   g.add_argument("--no-resume", action="store_true",
                  help="start over even if the run folder holds a checkpoint of this run")
   g.add_argument("--no-checkpoint", action="store_true", help="write no checkpoints")
@@ -275,7 +279,8 @@ def main(argv=None, env=None) -> int:
     result = train_run(
         a.robot if env is None else env, config, seeds, run_dir, env_kwargs=env_kwargs,
         eval_kwargs=eval_kwargs, conditions=conditions or None, segment_evals=segment_evals,
-        resume=not a.no_resume, max_periods=a.max_periods, checkpoint=not a.no_checkpoint,
+        resume=not a.no_resume, max_periods=a.max_periods, max_minutes=a.max_minutes,
+        checkpoint=not a.no_checkpoint,
         checkpoint_buffer=not a.no_checkpoint_buffer,
         log=lambda s: print(s, flush=True), record_extra={"preset": preset_name},
         curriculum=curriculum or None, representation=a.representation)

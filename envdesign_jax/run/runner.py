@@ -176,13 +176,20 @@ def _log_segment(run: _Run, done: int, stacked: dict, n_periods: int, dt: float)
 
 
 def _train_periods(run: _Run, state, done: int, rows: list, segment_evals: int,
-                   max_periods: int | None, mngr, checkpoint_buffer: bool):
-  """Runs periods until the end (or ``max_periods``); after each segment fetches its metrics,
-  logs, writes the curves and checkpoints. Returns (state, done, rows, periods run)."""
+                   max_periods: int | None, mngr, checkpoint_buffer: bool,
+                   deadline: float | None = None):
+  """Runs periods until the end (or ``max_periods``, or the segment boundary after which
+  another segment as long as the last would pass ``deadline``, a time.time()); after each
+  segment fetches its metrics, logs, writes the curves and checkpoints. Returns (state, done,
+  rows, periods run)."""
   n_total = run.td3.n_periods
   seg_t0 = time.time()
-  pending, seg_periods, ran = [], 0, 0
+  pending, seg_periods, ran, seg_dt = [], 0, 0, 0.0
   while done < n_total and (max_periods is None or ran < max_periods):
+    if deadline is not None and seg_periods == 0 and time.time() + seg_dt > deadline:
+      run.log(f"[{run.robot}] stopping at period {done}/{n_total}: another segment would pass "
+              "--max-minutes; rerun to resume")
+      break
     state, m = run.period(state, done)
     pending.append(m)
     done, seg_periods, ran = done + 1, seg_periods + 1, ran + 1
@@ -197,7 +204,7 @@ def _train_periods(run: _Run, state, done: int, rows: list, segment_evals: int,
     if mngr is not None:
       save_checkpoint(mngr, done, run.real(state) if run.n_pad else state,
                       {"periods_done": done, "rows": rows}, with_rest=checkpoint_buffer)
-    seg_t0, pending, seg_periods = time.time(), [], 0
+    seg_t0, pending, seg_periods, seg_dt = time.time(), [], 0, dt
   return state, done, rows, ran
 
 
@@ -217,7 +224,8 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
               run_dir: str | None = None, *, env_kwargs: dict | None = None,
               eval_kwargs: dict | None = None, conditions: Sequence[dict] | None = None,
               segment_evals: int = 10, resume: bool = True, max_periods: int | None = None,
-              checkpoint: bool = True, checkpoint_buffer: bool = True,
+              max_minutes: float | None = None, checkpoint: bool = True,
+              checkpoint_buffer: bool = True,
               log: Callable[[str], Any] | None = print, record_extra: dict | None = None,
               curriculum: dict | None = None, representation: str | None = None,
               devices=None) -> RunResult:
@@ -227,10 +235,14 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
   env_kwargs go to ``envdesign_jax.make``; eval_kwargs and conditions: see condition_params.
   segment_evals: evaluation periods between checkpoints / CSV / plot / progress lines.
   max_periods: stop after this many periods in this call (the run resumes later from its
-  checkpoint); None runs to the end. curriculum, representation and devices (default: every
-  device; the seeds are split over them): see get_program and BatchedProgram.
+  checkpoint); None runs to the end. max_minutes: stop at the last segment boundary that keeps
+  this call (compile included) within that many minutes of wall time. curriculum,
+  representation and devices (default: every device; the seeds are split over them): see
+  get_program and BatchedProgram.
   Returns a RunResult.
   """
+  if max_minutes is not None and not max_minutes > 0:
+    raise ValueError(f"max_minutes must be a number > 0, got {max_minutes!r}")
   conditions = [dict(c) for c in (conditions or [{}])]
   seeds = _check_args(segment_evals, seeds, curriculum, conditions, env_kwargs)
   if representation:
@@ -276,8 +288,9 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
       state, done, rows = _start(run)
 
     run_t0 = time.time()
+    deadline = None if max_minutes is None else t0 + 60.0 * max_minutes
     state, done, rows, ran = _train_periods(run, state, done, rows, segment_evals, max_periods,
-                                            mngr, checkpoint_buffer)
+                                            mngr, checkpoint_buffer, deadline)
     run_s = time.time() - run_t0
     df = run.write_curves(rows)
     _write_timing(run, time.time() - t0, compile_s, ran, run_s, record["device"])

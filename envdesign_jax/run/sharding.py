@@ -19,8 +19,9 @@ class BatchedProgram:
   the seed axis spread over ``devices`` (default: every device JAX sees, all hosts included).
 
   init(keys [S], tp [C]) -> state [C, S]; period(state, period, tp, ep, ap) -> (state, metrics
-  [C, S]) runs evaluation period ``period`` (-1: only the step-0 evaluation); the state is
-  donated. tp, ep, ap: train env params, eval env params, agent params, each [C].
+  [C, S]) runs evaluation period ``period`` (-1: only the step-0 evaluation, a program of its
+  own); the state is donated; no conditional: the start phase is arithmetic (td3.program).
+  tp, ep, ap: train env params, eval env params, agent params, each [C].
   ``compile(state, tp, ep, ap)`` compiles ahead (once per shape) and returns seconds.
 
   On one device this is the plain vmapped program. On n > 1 devices both functions are
@@ -40,6 +41,7 @@ class BatchedProgram:
     init = jax.vmap(jax.vmap(td3.init, in_axes=(0, None)), in_axes=(None, 0))
     period = jax.vmap(jax.vmap(td3.run_period, in_axes=(0, None, None, None, None)),
                       in_axes=(0, None, 0, 0, 0))
+    evaluate = jax.vmap(jax.vmap(td3.evaluate, in_axes=(0, None)), in_axes=(0, 0))
     self._init_unsharded = init
     runs = P(None, self.AXIS)                      # [condition, seed, ...]: seeds split
     self.run_sharding = NamedSharding(self.mesh, runs)
@@ -50,7 +52,10 @@ class BatchedProgram:
                            check_vma=False)
       period = jax.shard_map(period, mesh=self.mesh, in_specs=(runs, P(), P(), P(), P()),
                              out_specs=(runs, runs), check_vma=False)
+      evaluate = jax.shard_map(evaluate, mesh=self.mesh, in_specs=(runs, P()),
+                               out_specs=(runs, runs), check_vma=False)
     self._init = jax.jit(init)
+    self._evaluate = jax.jit(evaluate, donate_argnums=0)
     self._period = jax.jit(period, donate_argnums=0)
     self._compiled: dict = {}
 
@@ -115,8 +120,11 @@ class BatchedProgram:
     return time.time() - t
 
   def period(self, state, period: int, tp, ep, ap):
-    """One period. Over several hosts, pass tp/ep/ap laid out once by ``place(t, replicated)``
-    (train_run does); on one host JAX moves them to the mesh itself."""
+    """One period (``period`` -1: the step-0 evaluation alone, its own small program). Over
+    several hosts, pass tp/ep/ap laid out once by ``place(t, replicated)`` (train_run does); on
+    one host JAX moves them to the mesh itself."""
+    if period < 0:
+      return self._evaluate(state, ep)
     f = self._compiled.get(self._signature((state, tp, ep, ap)), self._period)
     return f(state, jnp.int32(period), tp, ep, ap)
 

@@ -90,8 +90,12 @@ class TD3:
   """
 
   def __init__(self, config: TD3Config, env: Env, train_params=None, eval_params=None,
-               representation: Callable | None = None, curriculum=None):
+               representation: Callable | None = None, curriculum=None,
+               eval_early_exit: bool | None = None):
     self.config, self.env = config, env
+    # evaluations: a while_loop that stops when every episode has ended, or a fixed-length
+    # masked scan (same numbers); None: the loop on the CPU, the scan elsewhere (rollout.py)
+    self.eval_early_exit = eval_early_exit
     # {factor: curriculum.Schedule}: training env factors as functions of the env steps so far
     self.curriculum = curriculum
     self.train_params = env.default_params if train_params is None else train_params
@@ -139,7 +143,8 @@ class TD3:
     ep = self.eval_params if eval_params is None else eval_params
     key, sub = jax.random.split(state.eval_key)
     ret, length = run_episodes(self.env, ep, self.policy(state.agent), sub,
-                                self.config.eval_episodes, self.eval_max_steps)
+                                self.config.eval_episodes, self.eval_max_steps,
+                                self.eval_early_exit)
     s = state.stats
     nanmean = lambda total, n: jnp.where(n > 0, total / jnp.maximum(n, 1.0), jnp.nan)
     metrics = {
@@ -167,74 +172,71 @@ class TD3:
 
   def _agent_step(self, state: RunnerState, random, tp, ap: AgentParams):
     """One agent step: act (uniform in the start phase, else the actor plus N(0, expl_noise)),
-    step the env, store the transition, and -- outside the start phase -- sample a batch and
-    update the critics. ``random`` must be unbatched so lax.cond stays a branch under vmap.
-    Returns (state, the batch of this step's critic update)."""
+    step the env, store the transition, sample a batch and update the critics. ``random`` (a
+    bool scalar) masks the update out in the start phase: the critic step is computed and then
+    discarded by a select, so the step holds no conditional (on a GPU, a conditional on a value
+    computed on the device makes the host wait for the device). Returns (state, the batch)."""
     key, k_rand, k_act, k_batch, k_noise = jax.random.split(state.key, 5)
     obs = state.env_state.obs
     a_pi = self.nets.actor(state.agent.actor, obs)
     a_pi = jnp.clip(a_pi + ap.expl_noise * jax.random.normal(k_act, a_pi.shape), -1.0, 1.0)
     a_rand = jax.random.uniform(k_rand, a_pi.shape, jnp.float32, -1.0, 1.0)
     state = self._env_step(state.replace(key=key), jnp.where(random, a_rand, a_pi), tp)
-    # The batch is drawn outside the branch so that lax.cond never carries the buffer.
     batch = buffer_lib.sample(state.buffer, k_batch, self.config.batch_size)
-
-    def learn(agent, stats):
-      agent, closs = critic_update(self.nets, ap, agent, batch, k_noise)
-      return agent, {**stats, "closs_sum": stats["closs_sum"] + closs,
-                     "closs_count": stats["closs_count"] + 1.0}
-
-    agent, stats = jax.lax.cond(random, lambda a, s: (a, s), learn, state.agent, state.stats)
+    agent, closs = critic_update(self.nets, ap, state.agent, batch, k_noise)
+    stats = {**state.stats, "closs_sum": state.stats["closs_sum"] + closs,
+             "closs_count": state.stats["closs_count"] + 1.0}
+    agent, stats = _keep_if(random, (state.agent, state.stats), (agent, stats))
     return state.replace(agent=agent, stats=stats), batch
 
   def _group(self, state: RunnerState, first_step, tp, ap: AgentParams):
-    """policy_freq agent steps from agent step ``first_step``, then (outside the start phase)
-    the delayed actor and target update on the last critic batch: the reference's order."""
+    """policy_freq agent steps from agent step ``first_step``, then the delayed actor and
+    target update on the last critic batch (the reference's order): a fixed pattern, the
+    updates masked out in the start phase as in _agent_step."""
     random = self.is_random(first_step)
     state, batches = jax.lax.scan(lambda s, _: self._agent_step(s, random, tp, ap), state, None,
                                   length=self.config.policy_freq)
     last = jax.tree.map(lambda x: x[-1], batches)
-
-    def delayed(agent, stats):
-      agent, aloss = actor_update(self.nets, ap, agent, last)
-      return agent, {**stats, "aloss_sum": stats["aloss_sum"] + aloss,
-                     "aloss_count": stats["aloss_count"] + 1.0}
-
-    agent, stats = jax.lax.cond(random, lambda a, s: (a, s), delayed, state.agent, state.stats)
+    agent, aloss = actor_update(self.nets, ap, state.agent, last)
+    stats = {**state.stats, "aloss_sum": state.stats["aloss_sum"] + aloss,
+             "aloss_count": state.stats["aloss_count"] + 1.0}
+    agent, stats = _keep_if(random, (state.agent, state.stats), (agent, stats))
     return state.replace(agent=agent, stats=stats)
 
   def run_period(self, state: RunnerState, period, train_params=None, eval_params=None,
                  agent_params=None):
-    """Evaluation period ``period`` (int scalar, unbatched): its ``eval_every`` env steps, then an
-    evaluation; ``period = -1`` only evaluates (the step-0 evaluation). Returns (state, metrics).
-
-    One compiled program serves every period: the start phase and the period -1 are lax.cond
-    branches on the unbatched period index, so vmap over seeds or conditions keeps them real
-    branches (no wasted updates) -- pass ``period`` with in_axes=None.
-    """
+    """Evaluation period ``period`` (int scalar >= 0, unbatched): its ``eval_every`` env steps,
+    then an evaluation. Returns (state, metrics). The start phase is arithmetic on the agent
+    step (see _agent_step), so one compiled program with no conditional serves every period;
+    the step-0 evaluation is ``evaluate`` alone."""
     tp = self.train_params if train_params is None else train_params
     ap = self.agent_params if agent_params is None else agent_params
     pf = self.config.policy_freq
     n_groups = self.period_steps // pf
     period = jnp.asarray(period, jnp.int32)
 
-    def train_period(state):
-      def body(s, g):
-        return self._group(s, (period * n_groups + g) * pf, tp, ap), None
-      return jax.lax.scan(body, state, jnp.arange(n_groups, dtype=jnp.int32))[0]
+    def body(s, g):
+      return self._group(s, (period * n_groups + g) * pf, tp, ap), None
 
-    state = jax.lax.cond(period >= 0, train_period, lambda s: s, state)
+    state = jax.lax.scan(body, state, jnp.arange(n_groups, dtype=jnp.int32))[0]
     return self.evaluate(state, eval_params)
 
   def train(self, key, train_params=None, eval_params=None, agent_params=None) -> TrainOutput:
     """The whole run of one seed: init, an evaluation at step 0, then every period."""
     state = self.init(key, train_params)
+    state, first = self.evaluate(state, eval_params)
 
     def body(s, period):
       return self.run_period(s, period, train_params, eval_params, agent_params)
 
-    state, metrics = jax.lax.scan(body, state, jnp.arange(-1, self.n_periods, dtype=jnp.int32))
+    state, metrics = jax.lax.scan(body, state, jnp.arange(self.n_periods, dtype=jnp.int32))
+    metrics = jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), first, metrics)
     return TrainOutput(state, metrics)
+
+
+def _keep_if(pred, old, new):
+  """``old`` where ``pred`` (a bool scalar) else ``new``, leaf by leaf: a select, no branch."""
+  return jax.tree.map(lambda a, b: jnp.where(pred, a, b), old, new)
 
 
 def make_train(config: TD3Config, env: Env, train_params=None, eval_params=None,

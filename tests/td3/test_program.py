@@ -1,6 +1,6 @@
 """The training program on toy envs with known answers: Q values of chains (one program, three
 conditions), vmap(train)(keys)[i] == train(keys[i]), learning, the start phase, action repeat,
-the start-phase branch under vmap.
+no conditional or while_loop in a period, the update order.
 
 Compiled programs are shared through module-scope fixtures; networks and runs are tiny.
 """
@@ -11,6 +11,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+import envdesign_jax
 from envdesign_jax import td3 as td3_lib
 from envdesign_jax.td3 import TD3Config
 from tests.helpers import toy_envs
@@ -133,15 +134,75 @@ def test_action_repeat_takes_one_gradient_step_per_k_env_steps(k):
   assert np.all(np.isfinite(np.asarray(m["critic_loss"])[2:]))
 
 
-def test_start_phase_stays_a_branch_under_vmap():
-  """The start-phase lax.cond has an unbatched predicate, so vmap keeps it a conditional."""
-  env = toy_envs.PointMass()
+def _primitives(jaxpr, seen=None):
+  """Every primitive name in a closed jaxpr, sub-jaxprs (scan bodies, branches) included."""
+  seen = set() if seen is None else seen
+  for eqn in jaxpr.eqns:
+    seen.add(eqn.primitive.name)
+    for v in eqn.params.values():
+      for sub in (v if isinstance(v, (list, tuple)) else [v]):
+        inner = getattr(sub, "jaxpr", None)
+        if inner is not None:
+          _primitives(inner if hasattr(inner, "eqns") else inner.jaxpr, seen)
+  return seen
+
+
+def test_period_has_no_conditional_and_no_while_loop():
+  """A Hopper training period (start phase or not) with the evaluations a GPU runs: no
+  conditional and no while_loop anywhere, MJX's physics included (on a GPU each one reads a
+  predicate back to the host and drains the device); loops are fixed-length scans only."""
+  env = envdesign_jax.make("hopper")
   program = td3_lib.TD3(TD3Config(total_steps=100, start_steps=20, eval_every=100,
-                                  eval_episodes=1, hidden_sizes=(4,)), env)
+                                  eval_episodes=2, hidden_sizes=(4,), batch_size=4), env,
+                        eval_early_exit=False)
   state = jax.eval_shape(jax.vmap(program.init), jax.random.split(jax.random.PRNGKey(0), 2))
-  f = jax.jit(jax.vmap(program.run_period, in_axes=(0, None)))
-  hlo = f.lower(state, jnp.int32(0)).as_text()
-  assert "stablehlo.if" in hlo or "stablehlo.case" in hlo
+  jaxpr = jax.make_jaxpr(jax.vmap(program.run_period, in_axes=(0, None)))(state, jnp.int32(0))
+  prims = _primitives(jaxpr.jaxpr)
+  assert "scan" in prims
+  assert not prims & {"cond", "while"}, sorted(prims & {"cond", "while"})
+
+
+def test_start_phase_period_leaves_the_agent_untouched(point_mass):
+  """The start phase computes the updates and drops them with a select: after a period wholly
+  in it the agent is bit for bit the initial one."""
+  td3 = point_mass[0]
+  keys = jax.random.split(jax.random.PRNGKey(7), 2)
+  state = jax.jit(jax.vmap(td3.init))(keys)
+  after, m = jax.jit(jax.vmap(td3.run_period, in_axes=(0, None)))(state, jnp.int32(0))
+  for x, y in zip(jax.tree.leaves(state.agent), jax.tree.leaves(after.agent), strict=True):
+    np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
+  assert np.all(np.isnan(np.asarray(m["critic_loss"])))
+  np.testing.assert_array_equal(np.asarray(after.buffer.size), td3.period_steps)
+
+
+def test_a_learning_group_is_the_reference_update_order(point_mass):
+  """One group after the start phase equals, to float32 round-off, the TD3 reference order
+  composed here by hand from the same keys: act, step, store, sample, critic update, again,
+  then the actor and target update on the last batch."""
+  td3 = point_mass[0]
+  nets, ap, tp = td3.nets, td3.agent_params, td3.train_params
+  state = jax.jit(td3.init)(jax.random.PRNGKey(3))
+  state = jax.jit(lambda s: td3.run_period(s, 0)[0])(state)        # fill the start phase
+  first = td3.start_agent_steps
+  got = jax.jit(lambda s: td3._group(s, jnp.int32(first), tp, ap))(state)
+
+  def by_hand(s):
+    for _ in range(td3.config.policy_freq):
+      key, _, k_act, k_batch, k_noise = jax.random.split(s.key, 5)
+      a = nets.actor(s.agent.actor, s.env_state.obs)
+      a = jnp.clip(a + ap.expl_noise * jax.random.normal(k_act, a.shape), -1.0, 1.0)
+      s = td3._env_step(s.replace(key=key), a, tp)
+      batch = td3_lib.buffer.sample(s.buffer, k_batch, td3.config.batch_size)
+      agent, _ = td3_lib.critic_update(nets, ap, s.agent, batch, k_noise)
+      s = s.replace(agent=agent)
+    agent, _ = td3_lib.actor_update(nets, ap, s.agent, batch)
+    return s.replace(agent=agent)
+
+  want = by_hand(state)
+  for x, y in zip(jax.tree.leaves(got.agent), jax.tree.leaves(want.agent), strict=True):
+    np.testing.assert_allclose(np.asarray(x), np.asarray(y), rtol=2e-5, atol=2e-6)
+  np.testing.assert_array_equal(np.asarray(got.buffer.obs), np.asarray(want.buffer.obs))
+  assert int(got.agent.n_updates) == td3.config.policy_freq
 
 
 def test_step_counts_must_fit_policy_freq():

@@ -1,0 +1,40 @@
+"""train_run(max_minutes=...) / --max-minutes: a run on a lent machine stops at a segment
+boundary before its time is up, keeps what it wrote, and a rerun finishes it with the curves of
+an uninterrupted run. The clock is a fake one (10 s per reading) so the test does not depend on
+the machine's speed."""
+from __future__ import annotations
+
+import types
+
+import pytest
+
+from envdesign_jax import run
+from envdesign_jax.run import runner
+from tests.helpers.runs import POINT_MASS, RUN_CFG, RUN_KW
+
+
+def test_stops_at_a_segment_boundary_and_resumes(tmp_path, monkeypatch):
+  full = run.train_run(POINT_MASS, RUN_CFG, run_dir=str(tmp_path / "full"), **RUN_KW)
+  clock = {"t": 0.0}
+
+  def fake_time():
+    clock["t"] += 10.0
+    return clock["t"]
+
+  monkeypatch.setattr(runner, "time", types.SimpleNamespace(time=fake_time))
+  lines = []
+  part = run.train_run(POINT_MASS, RUN_CFG, run_dir=str(tmp_path / "b"), max_minutes=1.5,
+                       **{**RUN_KW, "log": lines.append})
+  assert 0 < part.periods_done < RUN_CFG.total_steps // RUN_CFG.eval_every
+  assert not part.finished
+  assert any("--max-minutes" in x for x in lines), lines
+  n_rows = 2 * 2 * (part.periods_done + 1)              # conditions x seeds x evaluations
+  assert len(part.curves) == n_rows
+  monkeypatch.undo()
+  rest = run.train_run(POINT_MASS, RUN_CFG, run_dir=str(tmp_path / "b"), **RUN_KW)
+  assert rest.finished and rest.curves.equals(full.curves)
+
+
+def test_max_minutes_must_be_positive(tmp_path):
+  with pytest.raises(ValueError, match="max_minutes"):
+    run.train_run(POINT_MASS, RUN_CFG, run_dir=str(tmp_path), max_minutes=0, **RUN_KW)
