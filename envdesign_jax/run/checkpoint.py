@@ -3,15 +3,25 @@
 
 Leaves are saved by position; PRNG keys as raw data; empty arrays (orbax refuses them, MJX data
 has some) are left out and rebuilt from the template, so a round trip is exact.
+
+Each step folder gets a ``manifest.json`` (the sha256 of every file in it), written last: a
+checkpoint is intact when the manifest is there and every file matches it. ``restore_latest``
+restores the newest intact checkpoint (a one-line warning for each damaged one skipped, which is
+deleted so that the run can save that step again) and raises a clear error when none is intact.
 """
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import os
 
 import jax
 import jax.numpy as jnp
 import orbax.checkpoint as ocp
+from jax.experimental import multihost_utils
+
+MANIFEST = "manifest.json"
 
 
 def _is_key(x) -> bool:
@@ -72,6 +82,59 @@ def save_checkpoint(mngr, step: int, state, meta: dict, with_rest: bool = True):
     items["rest"] = ocp.args.StandardSave(_to_saveable(state.replace(agent=None)))
   mngr.save(step, args=ocp.args.Composite(**items))
   mngr.wait_until_finished()
+  if jax.process_index() == 0:
+    folder = step_dir(mngr, step)
+    tmp = os.path.join(folder, MANIFEST + ".tmp")
+    with open(tmp, "w") as f:
+      json.dump({"files": _hashes(folder)}, f, indent=0, sort_keys=True)
+      f.flush()
+      os.fsync(f.fileno())
+    os.replace(tmp, os.path.join(folder, MANIFEST))
+  if jax.process_count() > 1:
+    multihost_utils.sync_global_devices(f"envdesign_jax: checkpoint {step} manifest")
+
+
+def step_dir(mngr, step: int) -> str:
+  """The folder of checkpoint ``step``."""
+  return os.path.join(str(mngr.directory), str(step))
+
+
+def _hashes(folder: str) -> dict:
+  """{relative path: sha256} of every file under ``folder`` but the manifest."""
+  out = {}
+  for root, _, files in os.walk(folder):
+    for name in files:
+      path = os.path.join(root, name)
+      rel = os.path.relpath(path, folder)
+      if rel in (MANIFEST, MANIFEST + ".tmp"):
+        continue
+      h = hashlib.sha256()
+      with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+          h.update(block)
+      out[rel] = h.hexdigest()
+  return out
+
+
+def verify(mngr, step: int) -> str | None:
+  """None when checkpoint ``step`` is intact (every file as its manifest says), else why not."""
+  folder = step_dir(mngr, step)
+  try:
+    with open(os.path.join(folder, MANIFEST)) as f:
+      want = json.load(f)["files"]
+  except FileNotFoundError:
+    return "no manifest (the save did not finish)"
+  except (OSError, ValueError, KeyError, TypeError) as e:
+    return f"unreadable manifest ({type(e).__name__})"
+  have = _hashes(folder)
+  missing, extra = sorted(set(want) - set(have)), sorted(set(have) - set(want))
+  changed = sorted(k for k in set(want) & set(have) if want[k] != have[k])
+  if missing or changed or extra:
+    what = [f"{len(x)} {w}" for x, w in ((missing, "missing"), (changed, "changed"),
+                                          (extra, "unexpected")) if x]
+    first = (missing + changed + extra)[0]
+    return f"{', '.join(what)} file(s), e.g. {first}"
+  return None
 
 
 def restore_checkpoint(mngr, step: int, template, agent_only: bool = False):
@@ -86,3 +149,34 @@ def restore_checkpoint(mngr, step: int, template, agent_only: bool = False):
     return agent, r["meta"]
   rest = _from_saved(template.replace(agent=None), r["rest"])
   return rest.replace(agent=agent), r["meta"]
+
+
+def restore_latest(mngr, template, agent_only: bool = False, warn=print, delete_damaged=True):
+  """(step, state or agent, meta) of the newest intact checkpoint, or (None, None, None) when
+  there is none at all. Each damaged newer one is reported in one line through ``warn`` and
+  (``delete_damaged``) deleted; a ValueError says so when no checkpoint is intact."""
+  steps = sorted(mngr.all_steps(), reverse=True)
+  damaged = []
+  for step in steps:
+    why = verify(mngr, step)
+    if why is None:
+      try:
+        state, meta = restore_checkpoint(mngr, step, template, agent_only=agent_only)
+      except Exception as e:       # noqa: BLE001 -- orbax raises many kinds on a bad file
+        first = (str(e).splitlines() or [""])[0][:120]
+        why = f"restore failed: {type(e).__name__}: {first}"
+    if why is None:
+      if damaged:
+        warn(f"warning: {len(damaged)} damaged checkpoint(s) in {mngr.directory} skipped "
+             f"({'; '.join(f'step {s}: {w}' for s, w in damaged)}); restored step {step}")
+      if delete_damaged and damaged and jax.process_index() == 0:
+        for s, _ in damaged:
+          mngr.delete(s)
+        mngr.reload()
+      return step, state, meta
+    damaged.append((step, why))
+  if damaged:
+    raise ValueError(f"no intact checkpoint in {mngr.directory}: "
+                     f"{'; '.join(f'step {s}: {w}' for s, w in damaged)}; start over with "
+                     "--no-resume (resume=False) or choose another run folder")
+  return None, None, None

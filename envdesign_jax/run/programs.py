@@ -16,7 +16,7 @@ import numpy as np
 
 import envdesign_jax.env as env_lib
 from envdesign_jax import curriculum as curriculum_lib
-from envdesign_jax.run.checkpoint import manager, restore_checkpoint
+from envdesign_jax.run.checkpoint import manager, restore_checkpoint, restore_latest, verify
 from envdesign_jax.run.conditions import condition_params
 from envdesign_jax.run.representation import resolve_representation, split_resolved
 from envdesign_jax.run.sharding import BatchedProgram
@@ -103,9 +103,18 @@ def load_policies(run_dir: str, step: int | None = None, env=None):
   keys = jnp.stack([jax.random.PRNGKey(s) for s in record["seeds"]])
   template = prog.template(keys, train_params)
   mngr = manager(run_dir)
-  step = mngr.latest_step() if step is None else step
-  if step is None:
-    raise ValueError(f"{run_dir} has no checkpoint")
-  agent, _ = restore_checkpoint(mngr, step, template, agent_only=True)
-  mngr.close()
+  try:
+    if step is None:            # the newest intact one (a warning for each damaged one skipped)
+      step, agent, _ = restore_latest(mngr, template, agent_only=True, delete_damaged=False)
+      if step is None:
+        raise ValueError(f"{run_dir} has no checkpoint")
+    else:
+      if step not in mngr.all_steps():
+        raise ValueError(f"{run_dir} has no checkpoint {step} (it has {mngr.all_steps()})")
+      why = verify(mngr, step)
+      if why:
+        raise ValueError(f"checkpoint {step} in {run_dir} is damaged: {why}")
+      agent, _ = restore_checkpoint(mngr, step, template, agent_only=True)
+  finally:
+    mngr.close()
   return td3, agent, record
