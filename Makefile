@@ -32,7 +32,7 @@ parity: $(STAMP)
 
 # Rebuild assets/*.xml from the PyBullet originals.
 assets: $(STAMP)
-	$(BIN)/python tools/build_assets.py
+	$(BIN)/python -m tools.build_assets
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks.env_throughput

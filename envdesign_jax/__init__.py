@@ -4,8 +4,9 @@ MJX ports of the PyBullet locomotion envs (Hopper, Walker2D, HalfCheetah, Ant, H
 study's environment-design factors as jittable options, a vmapped TD3, and parity checks.
 """
 from envdesign_jax.env import EnvState, LocomotionEnv, Transition, load_model, make
+from envdesign_jax.env_protocol import Env
 from envdesign_jax.factors import EnvConfig, EnvParams, make_params
 from envdesign_jax.robots import ROBOTS, RobotSpec, get_robot
 
-__all__ = ["ROBOTS", "EnvConfig", "EnvParams", "EnvState", "LocomotionEnv", "RobotSpec",
+__all__ = ["ROBOTS", "Env", "EnvConfig", "EnvParams", "EnvState", "LocomotionEnv", "RobotSpec",
            "Transition", "get_robot", "load_model", "make", "make_params"]
