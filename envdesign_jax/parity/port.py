@@ -52,6 +52,10 @@ class Port:
     self.params = self.env.default_params
     self.mj = self.env.model.mj
     env, params = self.env, self.params
+    m = env.model
+    # [n_feet] each foot's flag distance (m), the largest of its geoms' (env/model.py)
+    self.flag_dist = np.array([float(np.max(m.geom_flag_dist[m.foot_of_geom[:, i]], initial=0.0))
+                               for i in range(m.foot_of_geom.shape[1])])
 
     def _make(qpos, qvel, iz, feet, bxy):
       return make_state(env, params, qpos, qvel, iz, feet, bxy)

@@ -9,9 +9,9 @@ MODEL_REL = 1e-3           # masses, inertias, COMs, axes, anchors, ranges, torq
 
 # 2 + 3. observation, reward, termination
 OBS_ABS = 1e-4             # every observation term group and reward term, absolute
-FOOT_CLEAR = 0.02          # a foot is unambiguously off the floor beyond Bullet's contact
-                           # breaking threshold (0.02 m: Bullet keeps manifold points up to it)
-FOOT_PEN = -0.002          # ... and unambiguously on it when it penetrates by more than 2 mm
+FLAG_BAND = 5e-4           # m: a foot's flag is compared exactly where its floor distance is
+                           # farther than this from its flag distance d (Bullet's contact
+                           # breaking threshold; MJX's float32 distances may fall either side)
 
 # 4. initial states
 KS_STAT_MAX = 0.0873       # two-sample KS statistic, p = 1e-3 critical value for n = m = 1000
@@ -36,4 +36,9 @@ FALL_STEP_MIN = 10         # zero action: fall steps within max(10, 0.5 x Bullet
 FALL_STEP_REL = 0.5
 REST_Z = 0.1               # m, zero action: final and lowest torso z
 EPISODE_LENGTH_REL = 0.5   # random policy: mean episode length, relative
-RETURN_REL = 1.0           # random policy: mean return, relative (to max(|Bullet's|, 1))
+RETURN_REL = 0.1           # random policy: mean return within 10 % (of max(|Bullet's|, 1)), an
+                           # equivalence bound; Welch's t is reported beside it (PARITY.md, note G)
+FLAG_FRACTION_ABS = 0.05   # random policy: fraction of steps each foot is flagged, absolute
+ALIVE_PER_STEP_ABS = 0.1   # HalfCheetah's alive per step (+-1: 0.1 = 0.05 of the steps flipped)
+# feet whose flag-fraction row is reported, not asserted, with the reason in PARITY.md (note G)
+FLAG_FRACTION_NOT_ASSERTED: dict[str, tuple[str, ...]] = {"halfcheetah": ("ffoot", "bfoot")}

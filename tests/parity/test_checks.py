@@ -2,9 +2,9 @@
 
 Each robot's original env and 200 recorded random-action transitions are built once per session
 (conftest.py); the port's functions are jitted once per robot (one compile each for the batched
-judge with the lag-model judge, the batched reset and the padded batched step). The 100-episode
-random-policy comparison runs only in ``python -m envdesign_jax.parity`` (PARITY.md); here 16
-episodes of at most 100 steps are compared within wide bounds.
+judge with the lag-model judge, the batched reset and the padded batched step). The random-policy
+rows run on fewer or shorter episodes than ``python -m envdesign_jax.parity`` (PARITY.md, 100
+full episodes per engine): see EPISODES.
 """
 from __future__ import annotations
 
@@ -12,6 +12,8 @@ import pytest
 
 from envdesign_jax.parity import bridge, checks
 from envdesign_jax.parity import tolerances as T
+from envdesign_jax.parity.checks import episodes
+from envdesign_jax.parity.port import get_port
 from envdesign_jax.parity.rows import table
 
 pytest.importorskip("pybullet")
@@ -81,9 +83,31 @@ def test_free_flight(robot, recorded):
 
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_contact_dynamics_wide_bounds(robot, recorded):
-  """Check 6 (wide bounds): synced 1/10-step divergence, zero-action rest and fall, and a
-  short random-policy comparison (16 episodes, <= 100 steps each)."""
-  rows = checks.check_contact(robot, n_sync=16, n_ep=16, rest_steps=150,
-                              env=recorded(robot)[0], max_ep_steps=100)
+  """Check 6 (wide bounds): synced 1/10-step divergence, zero-action rest and fall."""
+  rows = checks.check_contact(robot, n_sync=16, n_ep=0, rest_steps=150, env=recorded(robot)[0])
+  bad = _failed(rows)
+  assert not bad, table(bad)
+
+
+# (episodes, step cap): every Hopper, Walker2D and Humanoid episode ends well before the cap;
+# the Ant's and HalfCheetah's are cut at 200 steps (HalfCheetah never ends)
+EPISODES = {"hopper": (100, 200), "walker2d": (100, 200), "humanoid": (100, 200),
+            "ant": (24, 200), "halfcheetah": (24, 200)}
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_random_policy_flags_alive_and_return(robot, recorded):
+  """Check 6, random policy (issue 11): the fraction of steps each foot is flagged (0.05
+  absolute), HalfCheetah's alive per step (0.1) and the mean return (10 %), both engines under
+  uniform random actions. Feet listed in tolerances.FLAG_FRACTION_NOT_ASSERTED are reported only
+  (PARITY.md, note G)."""
+  env = recorded(robot)[0]
+  n, cap = EPISODES[robot]
+  eb = episodes.bullet_episodes(env, n, 5, cap)
+  em = episodes.port_episodes(get_port(robot), n, 5, cap)
+  rows = episodes.episode_rows(robot, env.robot.foot_list, eb, em,
+                               not_asserted=T.FLAG_FRACTION_NOT_ASSERTED.get(robot, ()))
+  assert sum(r.ok is not None and "flagged" in r.quantity for r in rows) >= 1
+  assert (robot != "halfcheetah") or any("alive" in r.quantity and r.ok for r in rows)
   bad = _failed(rows)
   assert not bad, table(bad)

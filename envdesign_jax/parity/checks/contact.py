@@ -5,11 +5,11 @@ action from the same reset state; random-policy episodes in each engine.
 """
 from __future__ import annotations
 
-import jax
 import numpy as np
 
 from envdesign_jax.parity import bridge as O
 from envdesign_jax.parity import tolerances as T
+from envdesign_jax.parity.checks.episodes import bullet_episodes, episode_rows, port_episodes
 from envdesign_jax.parity.checks.free_flight import port_steps
 from envdesign_jax.parity.port import get_port
 from envdesign_jax.parity.rows import row
@@ -18,7 +18,7 @@ from envdesign_jax.parity.rows import row
 def check_contact(robot, n_sync=20, n_ep=100, rest_steps=300, seed=5, env=None,
                   max_ep_steps=1000):
   """Rows of check 6: synced 1/10-step divergence, zero-action rest and fall, random-policy
-  episodes (``n_ep`` of at most ``max_ep_steps`` steps)."""
+  episodes (``n_ep`` of at most ``max_ep_steps`` steps, checks/episodes.py)."""
   pr = get_port(robot)
   env = env or O.load_original(robot)
   lay = O.layout(env)
@@ -76,16 +76,29 @@ def check_contact(robot, n_sync=20, n_ep=100, rest_steps=300, seed=5, env=None,
                    f"{zm[-1]:.4f}", abs(zb[-1] - zm[-1]), T.REST_Z))
   rows.append(row("6 contact", "zero action: min torso z (m)", f"{min(zb):.4f}",
                    f"{min(zm):.4f}", abs(min(zb) - min(zm)), T.REST_Z))
+  # (b') zero action from the exact q = 0 pose (every joint and speed 0): a balance that only
+  # roundoff and the first contact break (reported; PARITY.md note H)
+  z0 = O.zero_state(env)
+  O.set_state(env, z0)
+  fall_b0 = None
+  for t in range(rest_steps):
+    _, _, done, _ = O.step(env, np.zeros(len(env.robot.ordered_joints)))
+    if done:
+      fall_b0 = t + 1
+      break
+  pm0 = port_steps(pr, [z0], np.zeros((1, rest_steps, len(env.robot.ordered_joints))))
+  term0 = np.nonzero(pm0["terminated"][0] > 0)[0]
+  fall_m0 = int(term0[0]) + 1 if len(term0) else None
+  rows.append(row("6 contact", f"zero action from q = 0: fall step (of {rest_steps})",
+                   str(fall_b0 or "none"), str(fall_m0 or "none"),
+                   None if (fall_b0 is None or fall_m0 is None) else abs(fall_b0 - fall_m0),
+                   None))
   # (c) random policy episodes
   if n_ep:
-    lb, rb = _bullet_episodes(env, n_ep, seed, max_ep_steps)
-    lm, rm = _port_episodes(pr, n_ep, seed, max_ep_steps)
-    rows.append(row("6 contact", f"random policy: episode length, mean +- sd (n={n_ep})",
-                     f"{lb.mean():.1f} +- {lb.std():.1f}", f"{lm.mean():.1f} +- {lm.std():.1f}",
-                     abs(lb.mean() - lm.mean()) / max(lb.mean(), 1.0), T.EPISODE_LENGTH_REL))
-    rows.append(row("6 contact", "random policy: return, mean +- sd",
-                     f"{rb.mean():.2f} +- {rb.std():.2f}", f"{rm.mean():.2f} +- {rm.std():.2f}",
-                     abs(rb.mean() - rm.mean()) / max(abs(rb.mean()), 1.0), T.RETURN_REL))
+    eb = bullet_episodes(env, n_ep, seed, max_ep_steps)
+    em = port_episodes(pr, n_ep, seed, max_ep_steps)
+    rows += episode_rows(robot, env.robot.foot_list, eb, em,
+                         not_asserted=T.FLAG_FRACTION_NOT_ASSERTED.get(robot, ()))
   return rows
 
 
@@ -102,48 +115,3 @@ def _torso_pos(env, s, lay):
   O.set_state(env, keep, bookkeeping=False)
   return pos
 
-
-def _bullet_episodes(env, n, seed, max_steps):
-  """n episodes of the original under uniform random actions: lengths and returns."""
-  env.seed(seed)
-  rng = np.random.default_rng(seed)
-  lens, rets = [], []
-  nact = len(env.robot.ordered_joints)
-  for _ in range(n):
-    O.reset(env)
-    ret, t = 0.0, 0
-    while t < max_steps:
-      _, r, done, _ = O.step(env, rng.uniform(-1, 1, nact).astype(np.float32))
-      ret += r
-      t += 1
-      if done:
-        break
-    lens.append(t)
-    rets.append(ret)
-  return np.array(lens), np.array(rets)
-
-
-def _port_episodes(pr, n, seed, max_steps):
-  """n port episodes under uniform random actions, batches of pr.PAD, stopping when all ended."""
-  env = pr.env
-  rng = np.random.default_rng(seed + 1)
-  lens, rets = [], []
-  key = jax.random.PRNGKey(seed)
-  for i in range(0, n, pr.PAD):
-    key, sub = jax.random.split(key)
-    s = pr.reset_batch(jax.random.split(sub, pr.PAD))
-    alive = np.ones(pr.PAD)
-    ret, length = np.zeros(pr.PAD), np.zeros(pr.PAD)
-    for _ in range(max_steps):
-      a = rng.uniform(-1, 1, (pr.PAD, env.action_size)).astype(np.float32)
-      s, o = pr.step_batch(s, a)
-      r, term = np.asarray(o["reward"]), np.asarray(o["terminated"])
-      ret += alive * r
-      length += alive
-      alive = alive * (1.0 - term)
-      if not alive.any():
-        break
-    k = min(pr.PAD, n - i)
-    lens.append(length[:k])
-    rets.append(ret[:k])
-  return np.concatenate(lens), np.concatenate(rets)

@@ -15,7 +15,7 @@ from envdesign_jax import reward as R
 from envdesign_jax.parity import bridge as O
 from envdesign_jax.parity import tolerances as T
 from envdesign_jax.parity.port import LaggedReadings, get_port, lagged_state
-from envdesign_jax.parity.rows import row, span
+from envdesign_jax.parity.rows import row, short, span
 
 
 @functools.cache
@@ -68,16 +68,25 @@ def check_transitions(robot, n=200, seed=1, env=None, transitions=None):
   jp_m = np.asarray(pr.joint_points(b1[0], b1[1]))
   rows.append(row("2 obs", "joint_positions feature: joint xyz - torso COM (m)", span(jp_b), "",
                    np.abs(jp_m - jp_b).max(), T.OBS_ABS))
-  # contact flags where unambiguous (distance at the geometry of the last substep's collision)
+  # contact flags (distance at the geometry of the last substep's collision): Bullet's own flags
+  # against the rule "distance < the foot's flag distance d", and the port's flags against
+  # Bullet's away from d (within FLAG_BAND of it float32 distances may fall either side)
   fd = _foot_dist_lagged(env, tr, h, lay.floating)
   fb = np.stack([x.after.feet_contact for x in tr])
-  clear = (fd > T.FOOT_CLEAR) | (fd < T.FOOT_PEN)
+  d = pr.flag_dist[None, :]
+  rule = (fd < d).astype(fb.dtype)
+  rows.append(row("2 obs", f"foot flags: Bullet's vs the rule distance < d, d = "
+                   f"{short(pr.flag_dist * 1e3)} mm", f"{int(fb.sum())} on",
+                   f"{int(rule.sum())} on",
+                   int(np.sum(rule != fb)), T.EXACT))
+  clear = np.abs(fd - d) > T.FLAG_BAND
   mism = (lagd["feet"] != fb) & clear
-  rows.append(row("2 obs", f"foot contact flags, unambiguous ({int(clear.sum())}/{clear.size})",
+  rows.append(row("2 obs", f"foot contact flags, |distance - d| > 0.5 mm "
+                   f"({int(clear.sum())}/{clear.size})",
                    f"{int(fb[clear].sum())} on", f"{int(lagd['feet'][clear].sum())} on",
                    int(mism.sum()), T.EXACT))
   amb = ~clear
-  rows.append(row("2 obs", f"foot contact flags, ambiguous |d|<2cm ({int(amb.sum())})",
+  rows.append(row("2 obs", f"foot contact flags, |distance - d| <= 0.5 mm ({int(amb.sum())})",
                    f"{int(fb[amb].sum())} on", f"{int(lagd['feet'][amb].sum())} on",
                    int(((lagd["feet"] != fb) & amb).sum()), None))
   for i, k in enumerate(R.TERMS):
