@@ -27,19 +27,21 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pandas as pd
 from jax.experimental import multihost_utils
 
-from envdesign_jax.run.checkpoint import manager, restore_checkpoint, save_checkpoint
+from envdesign_jax.run.checkpoint import manager, restore_latest, save_checkpoint
 from envdesign_jax.run.conditions import condition_params
 from envdesign_jax.run.curves import metrics_to_rows, write_curves
+from envdesign_jax.run.folder import RunFolderLock, check_identity
 from envdesign_jax.run.programs import curriculum_specs, env_label, get_program
 from envdesign_jax.run.representation import resolve_representation
 from envdesign_jax.run.sharding import BatchedProgram, fetch
 from envdesign_jax.td3 import TD3Config
 
-# what must match for a folder's checkpoint to be resumed
-_RECORD_KEYS = ("robot", "td3", "seeds", "env_kwargs", "eval_kwargs", "conditions",
-                "curriculum", "representation")
+
+class TrainingDiverged(ValueError):
+  """A run's networks became non-finite (NaN or inf): the run stops there."""
 
 
 @dataclasses.dataclass
@@ -106,7 +108,7 @@ def _check_args(segment_evals, seeds, curriculum, conditions, env_kwargs) -> lis
 
 def _record(run: _Run, env_kwargs, eval_kwargs, extra, curriculum, representation,
             checkpoint_buffer) -> dict:
-  """config.json: what was run (the _RECORD_KEYS) and how."""
+  """config.json: what was run (folder.IDENTITY_KEYS) and how."""
   td3 = run.td3
   return {"robot": run.robot, "td3": run.config.to_dict(), "seeds": run.seeds,
           "env_kwargs": dict(env_kwargs or {}), "eval_kwargs": dict(eval_kwargs or {}),
@@ -128,33 +130,50 @@ def _clear_checkpoints(run_dir: str):
     multihost_utils.sync_global_devices("envdesign_jax: checkpoints cleared")
 
 
-def _check_resumable(run_dir: str, latest: int, record: dict):
-  """Refuses a folder whose checkpoint is of another run, or holds no buffer/env state."""
-  with open(os.path.join(run_dir, "config.json")) as f:
-    old = json.load(f)
-  missing = {"curriculum": {}, "representation": None}       # records before these existed
-  diff = [k for k in _RECORD_KEYS
-          if json.loads(json.dumps(record[k])) != old.get(k, missing.get(k))]
-  if diff:
-    raise ValueError(f"{run_dir} holds a checkpoint of a different run (differs in {diff}); "
-                     "choose another run folder or pass resume=False (--no-resume)")
+def _check_resumable(run_dir: str, latest: int):
+  """Refuses a checkpoint without the buffer/env state (saved with checkpoint_buffer=False)."""
   if not os.path.isdir(os.path.join(run_dir, "checkpoints", str(latest), "rest")):
     raise ValueError(f"the checkpoint in {run_dir} has no buffer/env state (saved with "
                      "checkpoint_buffer=False), so the run cannot resume exactly; "
                      "pass resume=False (--no-resume) to start over")
 
 
-def _restore(run: _Run, mngr, latest: int):
-  """(state [C, S + padding] laid out for the program, periods done, rows so far)."""
+def _restore(run: _Run, mngr):
+  """(state [C, S + padding] laid out for the program, periods done, rows so far) from the
+  newest intact checkpoint (damaged newer ones are skipped with a warning), or None if none."""
   n_seed = len(run.seeds)
-  state, meta = restore_checkpoint(mngr, latest, run.prog.template(run.keys[:n_seed],
-                                                                   run.train_params))
+  step, state, meta = restore_latest(
+      mngr, run.prog.template(run.keys[:n_seed], run.train_params), warn=run.log)
+  if step is None:
+    return None
   if run.n_pad:          # padding runs are not saved: stand-ins copied from the first seed
     state = jax.tree.map(lambda x: jnp.concatenate([x] + [x[:, :1]] * run.n_pad, axis=1), state)
   done = int(meta["periods_done"])
   run.log(f"[{run.robot}] resumed from {run.run_dir} at period {done}/{run.td3.n_periods} "
           f"({done * run.config.eval_every} env steps)")
   return run.prog.place(state), done, list(meta["rows"])
+
+
+@jax.jit
+def _finite_runs(agent):
+  """[C, S] whether every network weight of each run is finite."""
+  ok = [jnp.all(jnp.isfinite(x), axis=tuple(range(2, x.ndim)))
+        for x in jax.tree.leaves(agent) if jnp.issubdtype(x.dtype, jnp.inexact)]
+  return jnp.all(jnp.stack(ok), axis=0)
+
+
+def _check_finite(run: _Run, state, stacked: dict, done: int):
+  """Raises TrainingDiverged naming the runs whose networks went non-finite (their test
+  returns in ``stacked`` set to NaN first: a NaN policy's episodes end at once and pay 0)."""
+  ok = np.asarray(run.real(fetch(_finite_runs(state.agent))))
+  if ok.all():
+    return
+  stacked["test_return"] = np.where(ok[None], stacked["test_return"], np.nan)
+  bad = [f"{run.conditions[i] or 'default'} seed {run.seeds[j]}" for i, j in zip(*np.nonzero(~ok))]
+  return (f"training diverged: non-finite network weights by env step "
+          f"{done * run.config.eval_every} in {len(bad)} run(s) ({'; '.join(bad[:4])}); stopped "
+          "there (test return NaN in curves.csv; the last checkpoint is from before): lower the "
+          "learning rates or check the env factors")
 
 
 def _start(run: _Run):
@@ -198,9 +217,12 @@ def _train_periods(run: _Run, state, done: int, rows: list, segment_evals: int,
     ms = run.real(fetch(pending))                    # waits for the segment to finish
     dt = time.time() - seg_t0
     stacked = {k: np.stack([m[k] for m in ms]) for k in ms[0]}
+    diverged = _check_finite(run, state, stacked, done)
     rows = rows + run.rows(stacked)
     _log_segment(run, done, stacked, seg_periods, dt)
     run.write_curves(rows)
+    if diverged:
+      raise TrainingDiverged(diverged)
     if mngr is not None:
       save_checkpoint(mngr, done, run.real(state) if run.n_pad else state,
                       {"periods_done": done, "rows": rows}, with_rest=checkpoint_buffer)
@@ -262,40 +284,49 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
   os.makedirs(run_dir, exist_ok=True)
   record = _record(run, env_kwargs, eval_kwargs, record_extra, curriculum, representation,
                    checkpoint_buffer)
-  if not resume:
-    _clear_checkpoints(run_dir)
-  mngr = manager(run_dir) if checkpoint else None
+  lock = RunFolderLock(run_dir).acquire()          # refuses a second writer
+  mngr = None
   try:
-    latest = mngr.latest_step() if mngr is not None else None
+    if resume:
+      check_identity(run_dir, record)                # a folder is one run, for every writer
+    else:
+      _clear_checkpoints(run_dir)
+    mngr = manager(run_dir)          # read even with checkpoint=False: never restart silently
+    latest = mngr.latest_step() if resume else None
     if latest is not None:
-      _check_resumable(run_dir, latest, record)
+      _check_resumable(run_dir, latest)
+    t0 = time.time()
+    run.log(f"[{robot}] {prog.describe(len(conditions), len(seeds))}")
+    restored = _restore(run, mngr) if latest is not None else None
+    if restored is not None and restored[1] == run.td3.n_periods:
+      run.log(f"[{robot}] {run_dir} holds this run finished ({restored[1]} evaluation periods, "
+              f"{config.total_steps} env steps): nothing to do, nothing rewritten")
+      state, done, rows = restored
+      return RunResult(curves=pd.DataFrame(rows), state=run.real(state) if n_pad else state,
+                       periods_done=done, finished=True, run_dir=run_dir)
     if jax.process_index() == 0:
       with open(os.path.join(run_dir, "config.json"), "w") as f:
         json.dump(record, f, indent=2)
-
-    t0 = time.time()
-    run.log(f"[{robot}] {prog.describe(len(conditions), len(seeds))}")
     template = prog.template(keys, run.train_params)
-    if latest is not None:
-      state, done, rows = _restore(run, mngr, latest)
-    compile_s = 0.0
-    if latest is None or done < run.td3.n_periods:
-      compile_s = prog.compile(template, run.train_params, run.eval_params, run.agent_params)
-      run.log(f"[{robot}] training program compiled in {compile_s:.1f} s ({len(conditions)} "
-              f"condition(s) x {len(seeds)} seed(s), {run.td3.n_periods} evaluation periods of "
-              f"{run.td3.period_steps} agent steps)")
-    if latest is None:
-      state, done, rows = _start(run)
+    run.log(f"[{robot}] compiling the training program ({len(conditions)} condition(s) x "
+            f"{len(seeds)} seed(s); on a CPU this takes from seconds to minutes)...")
+    compile_s = prog.compile(template, run.train_params, run.eval_params, run.agent_params)
+    run.log(f"[{robot}] training program compiled in {compile_s:.1f} s ({len(conditions)} "
+            f"condition(s) x {len(seeds)} seed(s), {run.td3.n_periods} evaluation periods of "
+            f"{run.td3.period_steps} agent steps)")
+    state, done, rows = restored if restored is not None else _start(run)
 
     run_t0 = time.time()
     deadline = None if max_minutes is None else t0 + 60.0 * max_minutes
     state, done, rows, ran = _train_periods(run, state, done, rows, segment_evals, max_periods,
-                                            mngr, checkpoint_buffer, deadline)
+                                            mngr if checkpoint else None, checkpoint_buffer,
+                                            deadline)
     run_s = time.time() - run_t0
     df = run.write_curves(rows)
     _write_timing(run, time.time() - t0, compile_s, ran, run_s, record["device"])
   finally:
     if mngr is not None:
       mngr.close()
+    lock.release()
   return RunResult(curves=df, state=run.real(state) if n_pad else state, periods_done=done,
                    finished=done == run.td3.n_periods, run_dir=run_dir)

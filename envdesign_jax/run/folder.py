@@ -1,0 +1,123 @@
+"""A run folder is one run: its identity (the options that define the run, config.json's
+IDENTITY_KEYS) is checked by every command that writes there, and a lock file keeps out a second
+writer while one is at work.
+
+    with RunFolder(run_dir, record, fresh=False) as folder:   # refuses another run or writer
+      ...
+
+The lock is ``<run_dir>/.lock``, created with O_EXCL and holding the writer's host and pid; a
+lock whose process is gone (same host, pid not alive) is stale and taken over.
+"""
+from __future__ import annotations
+
+import json
+import os
+import socket
+
+import jax
+
+# what must match for a command to write into a folder that holds a run
+IDENTITY_KEYS = ("robot", "td3", "seeds", "env_kwargs", "eval_kwargs", "conditions",
+                 "curriculum", "representation")
+LOCK = ".lock"
+_MISSING = {"curriculum": {}, "representation": None}       # records before these existed
+
+
+def _norm(x):
+  return json.loads(json.dumps(x))
+
+
+def identity_diff(old: dict, record: dict) -> list[str]:
+  """The IDENTITY_KEYS in which two config.json records differ."""
+  return [k for k in IDENTITY_KEYS
+          if _norm(record.get(k, _MISSING.get(k))) != _norm(old.get(k, _MISSING.get(k)))]
+
+
+def read_record(run_dir: str) -> dict | None:
+  """config.json of ``run_dir``, or None when there is none; a clear error when unreadable."""
+  path = os.path.join(run_dir, "config.json")
+  if not os.path.exists(path):
+    return None
+  try:
+    with open(path) as f:
+      return json.load(f)
+  except (OSError, ValueError) as e:
+    raise ValueError(f"{path} is unreadable ({type(e).__name__}: {e}); choose another run "
+                     "folder or remove it") from None
+
+
+def check_identity(run_dir: str, record: dict) -> None:
+  """Refuses a folder that holds another run (its config.json differs in an IDENTITY_KEY)."""
+  old = read_record(run_dir)
+  if old is None:
+    return
+  diff = identity_diff(old, record)
+  if diff:
+    shown = "; ".join(f"{k}: folder {_norm(old.get(k, _MISSING.get(k)))!r} vs this "
+                      f"{_norm(record.get(k))!r}" for k in diff[:3])
+    raise ValueError(f"{run_dir} holds a different run (differs in {diff}: {shown}); choose "
+                     "another run folder (--run-dir / --name) or pass resume=False "
+                     "(--no-resume) to replace it")
+
+
+def _alive(pid: int) -> bool:
+  try:
+    os.kill(pid, 0)
+  except ProcessLookupError:
+    return False
+  except PermissionError:
+    return True
+  return True
+
+
+class RunFolderLock:
+  """An O_EXCL lock file in a run folder (process 0 of a run takes it; the others do not)."""
+
+  def __init__(self, run_dir: str):
+    self.path = os.path.join(run_dir, LOCK)
+    self.held = False
+
+  def _owner(self) -> tuple[str, int] | None:
+    try:
+      with open(self.path) as f:
+        d = json.load(f)
+      return str(d["host"]), int(d["pid"])
+    except (OSError, ValueError, KeyError, TypeError):
+      return None
+
+  def acquire(self) -> RunFolderLock:
+    if jax.process_index() != 0:
+      return self
+    me = {"host": socket.gethostname(), "pid": os.getpid()}
+    for _ in range(2):
+      try:
+        fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+      except FileExistsError:
+        owner = self._owner()
+        stale = owner is not None and owner[0] == me["host"] and not _alive(owner[1])
+        if owner is not None and owner == (me["host"], me["pid"]):
+          raise ValueError(f"{os.path.dirname(self.path)} is already being written by this "
+                           "process (a train_run inside a train_run?)") from None
+        if stale:
+          os.remove(self.path)            # the writer is gone (killed): take the folder over
+          continue
+        who = f"process {owner[1]} on {owner[0]}" if owner else "another process"
+        raise ValueError(f"{os.path.dirname(self.path)} is in use by {who} (lock {self.path}); "
+                         "wait for it to finish, or remove the lock file if that process is "
+                         "gone") from None
+      with os.fdopen(fd, "w") as f:
+        json.dump(me, f)
+      self.held = True
+      return self
+    raise ValueError(f"could not take the lock {self.path}")
+
+  def release(self):
+    if self.held and self._owner() == (socket.gethostname(), os.getpid()):
+      os.remove(self.path)
+    self.held = False
+
+  def __enter__(self):
+    return self.acquire()
+
+  def __exit__(self, *exc):
+    self.release()
