@@ -9,6 +9,7 @@ import types
 import pytest
 
 from envdesign_jax import run
+from envdesign_jax.cli.train import build_parser
 from envdesign_jax.run import runner
 from tests.helpers.runs import POINT_MASS, RUN_CFG, RUN_KW
 
@@ -38,3 +39,7 @@ def test_stops_at_a_segment_boundary_and_resumes(tmp_path, monkeypatch):
 def test_max_minutes_must_be_positive(tmp_path):
   with pytest.raises(ValueError, match="max_minutes"):
     run.train_run(POINT_MASS, RUN_CFG, run_dir=str(tmp_path), max_minutes=0, **RUN_KW)
+
+
+def test_the_train_command_takes_max_minutes():
+  assert build_parser().parse_args(["--max-minutes", "25"]).max_minutes == 25.0
