@@ -29,13 +29,30 @@ import jax
 import numpy as np
 import pandas as pd
 
+from envdesign_jax import factors
 from envdesign_jax import run as run_lib
 from envdesign_jax.run.programs import env_label
 from envdesign_jax.td3 import PRESETS
 
 
-def _floats(text):
-  return [float(x) for x in text.split(",") if x.strip()]
+def _floats(text, option):
+  try:
+    return [float(x) for x in text.split(",") if x.strip()]
+  except ValueError:
+    raise SystemExit(f"error: {option} takes comma-separated numbers, got {text!r}") from None
+
+
+def check_values(factor, train_values, test_values):
+  """Refuses, before any training, an empty --train / --test and values outside the factor's
+  range (for the robots' env factors)."""
+  for option, values in (("--train", train_values), ("--test", test_values)):
+    if not values:
+      raise ValueError(f"{option} needs at least one value of {factor}, got none")
+    if factor in factors.PARAM_RANGES:
+      try:
+        factors.check_values({factor: list(values)})
+      except ValueError as e:
+        raise ValueError(f"{option}: {e}") from None
 
 
 def _commit() -> str:
@@ -50,6 +67,7 @@ def run(robot, factor, train_values, test_values, seeds, config, out, n_episodes
         env_kwargs=None, log=print):
   """Trains every train value x seed in one program, then tests on every test value.
   ``robot``: a robot name or an Env object. Returns (DataFrame of every test, markdown table)."""
+  check_values(factor, train_values, test_values)
   conditions = [{factor: v} for v in train_values]
   run_lib.train_run(robot, config, seeds=seeds, run_dir=out, env_kwargs=env_kwargs,
                     conditions=conditions, log=log)
@@ -97,8 +115,13 @@ def main(argv=None):
   if args.steps:
     config = dataclasses.replace(config, total_steps=args.steps)
   out = args.out or os.path.join("results", f"cross_eval_{args.robot}_{args.factor}")
-  _, md = run(args.robot, args.factor, _floats(args.train), _floats(args.test),
-              list(range(args.seeds or preset.seeds)), config, out, n_episodes=args.episodes)
+  train, test = _floats(args.train, "--train"), _floats(args.test, "--test")
+  try:
+    check_values(args.factor, train, test)
+  except ValueError as e:
+    ap.error(str(e))
+  _, md = run(args.robot, args.factor, train, test, list(range(args.seeds or preset.seeds)),
+              config, out, n_episodes=args.episodes)
   print(md)
   return 0
 

@@ -3,6 +3,7 @@ import importlib.util
 import os
 
 import numpy as np
+import pytest
 
 from tests.helpers.runs import POINT_MASS, RUN_CFG
 
@@ -26,3 +27,16 @@ def test_cross_evaluation_table(tmp_path):
   assert set(df.train_value) == {1.0, 0.5} and set(df.test_value) == {1.0, 0.25}
   assert np.all(np.isfinite(df.test_return))
   assert "| 0.5 |" in md and (tmp_path / "ce" / "cross_eval.md").exists()
+
+
+def test_cross_evaluation_refuses_bad_values_before_training(tmp_path, capsys):
+  mod = _load()
+  out = str(tmp_path / "never")
+  for argv, match in ((["--test", ""], "--test needs at least one value"),
+                      (["--train", "0,2"], "--train: kappa must be a number in"),
+                      (["--test", "0,abc"], "--test takes comma-separated numbers")):
+    with pytest.raises(SystemExit) as e:
+      mod.main(argv + ["--out", out])
+    assert e.value.code != 0
+    assert match in capsys.readouterr().err + str(e.value.code)
+  assert not os.path.exists(out)

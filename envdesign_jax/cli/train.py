@@ -28,11 +28,11 @@ import sys
 import jax
 import numpy as np
 
-from envdesign_jax.factors import EnvConfig, EnvParams
+from envdesign_jax.factors import EnvConfig, EnvParams, check_values
 from envdesign_jax.run import curriculum_specs, train_run
 from envdesign_jax.run.programs import env_label
 from envdesign_jax.td3 import PRESETS, TD3Config
-from envdesign_jax.td3.config import FIELDS
+from envdesign_jax.td3.config import FIELDS, TRACED_FIELDS, check_agent_values
 
 _FIELDS = {f.name: f for f in FIELDS}
 _DEFAULTS = TD3Config()
@@ -88,10 +88,56 @@ def _pairs(items, what):
   for item in items or []:
     for part in item.split(","):
       if "=" not in part:
-        raise SystemExit(f"{what}: expected KEY=VALUE, got {part!r}")
+        raise SystemExit(f"error: {what} {item!r}: expected KEY=VALUE[,KEY=VALUE], got {part!r}")
       k, v = part.split("=", 1)
-      out[k.strip().replace("-", "_")] = _value(v.strip())
+      k = k.strip().replace("-", "_")
+      if k in out:
+        raise SystemExit(f"error: {what}: {k} given twice ({item!r}): give each key once")
+      out[k] = _value(v.strip())
   return out
+
+
+def _conditions(p, a, env_kwargs: dict, eval_kwargs: dict, check_env: bool) -> list[dict]:
+  """The --condition flags: each a dict, keys given once, values in range (env factors and
+  agent fields), no key also set by its own flag (--kappa 0.5 --condition kappa=0.2)."""
+  env_names = {f.name for f in dataclasses.fields(EnvParams)}
+  out = []
+  for item in a.condition or []:
+    try:
+      c = _pairs([item], "--condition")
+    except SystemExit as e:
+      p.error(str(e.code).removeprefix("error: "))
+    for k, v in c.items():
+      bare = k[5:] if k.startswith("eval_") else k
+      try:
+        if check_env and bare in env_names:
+          check_values({bare: v})
+        elif k in TRACED_FIELDS:
+          check_agent_values({k: v})
+      except ValueError as e:
+        p.error(f"--condition {item!r}: {e}")
+      flag = _flag_value(a, k, env_kwargs, eval_kwargs)
+      if flag is not None:
+        p.error(f"--condition {item!r} sets {k}, which {flag} sets too: set {k} one way "
+                "(its flag for every condition, or in each --condition)")
+    if c in out:
+      p.error(f"--condition {item!r} given twice: give each condition once")
+    out.append(c)
+  return out
+
+
+def _flag_value(a, key: str, env_kwargs: dict, eval_kwargs: dict) -> str | None:
+  """The flag (as given) that sets condition key ``key`` for every condition, or None."""
+  dash = key.replace("_", "-")
+  if key in env_kwargs:
+    return f"--{dash} {env_kwargs[key]}"
+  if key.startswith("eval_") and key[5:] in eval_kwargs:
+    return f"--{dash} {eval_kwargs[key[5:]]}"
+  if key in ("actor_lr", "critic_lr") and a.lr is not None:
+    return f"--lr {a.lr}"
+  if key in TRACED_FIELDS and getattr(a, key) != getattr(_DEFAULTS, key):
+    return f"--{dash} {getattr(a, key)}"
+  return None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -199,7 +245,11 @@ def _config(p, a, preset) -> TD3Config:
     if v is None and f.metadata["preset"]:
       v = getattr(preset.config, f.name)
     if f.name == "hidden_sizes" and isinstance(v, str):
-      v = tuple(int(h) for h in v.split(",") if h)
+      try:
+        v = tuple(int(h) for h in v.split(",") if h.strip())
+      except ValueError:
+        p.error(f"--hidden takes comma-separated layer sizes (positive ints, e.g. 64,64), "
+                f"got {v!r}")
     values[f.name] = v
   if a.lr is not None:
     values["actor_lr"] = values["critic_lr"] = a.lr
@@ -249,7 +299,7 @@ def main(argv=None, env=None) -> int:
       if v is not None:
         eval_kwargs[f.name] = v
   env_kwargs.update(_pairs(a.env_option, "--env-option"))
-  conditions = [_pairs([c], "--condition") for c in (a.condition or [])]
+  conditions = _conditions(p, a, env_kwargs, eval_kwargs, check_env=env is None)
   curriculum = {}
   for item in a.curriculum or []:
     if "=" not in item:
@@ -287,6 +337,14 @@ def main(argv=None, env=None) -> int:
   except ValueError as e:
     print(f"error: {e}", file=sys.stderr)
     return 2
+  except OSError as e:                   # the run folder: not writable, a file, a full disk
+    print(f"error: run folder {run_dir}: {e.strerror or e}"
+          f"{f' ({e.filename})' if e.filename else ''}", file=sys.stderr)
+    return 2
+  except KeyboardInterrupt:
+    print(f"interrupted: {run_dir} keeps its last checkpoint; rerun the same command to resume",
+          file=sys.stderr)
+    return 130
   df = result.curves
   last = df[df.env_steps == df.env_steps.max()]
   for cond, g in last.groupby("condition", sort=False):

@@ -6,10 +6,12 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import re
 
 import jax
 import numpy as np
 import pandas as pd
+import pytest
 
 from envdesign_jax import run
 from envdesign_jax.cli import train as cli
@@ -83,3 +85,40 @@ def test_agent_flags_come_from_the_config():
   a = cli.build_parser().parse_args(["--hidden", "32,32", "--steps", "4000",
                                      "--no-infinite-bootstrap"])
   assert (a.hidden_sizes, a.total_steps, a.infinite_bootstrap) == ("32,32", 4000, False)
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["--condition", "kappa=abc"], "--condition 'kappa=abc': kappa must be a number in \\[0, 1\\]"),
+    (["--condition", "discount=5"], "--condition 'discount=5': discount must be a number in"),
+    (["--condition", "actor_lr=nan"], "actor_lr must be a finite number >= 0"),
+    (["--condition", "expl_noise=-1"], "expl_noise must be a finite number >= 0"),
+    (["--condition", "kappa=0.1,kappa=0.2"], "--condition: kappa given twice"),
+    (["--condition", "kappa=0.1", "--condition", "kappa=0.1"], "given twice"),
+    (["--kappa", "0.5", "--condition", "kappa=0.2"], "sets kappa, which --kappa 0.5 sets too"),
+    (["--expl-noise", "0.3", "--condition", "expl_noise=0.1"], "--expl-noise 0.3 sets too"),
+    (["--condition", "kappa"], "expected KEY=VALUE"),
+    (["--hidden", "abc"], "--hidden takes comma-separated layer sizes .* got 'abc'"),
+    (["--curriculum", "kappa=step:5:0:100"], "--curriculum: curriculum kappa: start value"),
+])
+def test_bad_options_are_one_line_naming_the_option(argv, match, capsys, tmp_path):
+  with pytest.raises(SystemExit) as e:
+    cli.main(argv + ["--run-dir", str(tmp_path / "never"), "--jax-cache", ""])
+  assert e.value.code == 2
+  err = capsys.readouterr().err.strip().splitlines()[-1]
+  assert re.search(match, err), err
+  assert not (tmp_path / "never").exists()
+
+
+def test_run_dir_problems_and_ctrl_c_are_one_line(tmp_path, capsys, monkeypatch):
+  afile = tmp_path / "a_file"
+  afile.write_text("x")
+  assert cli.main(CLI_ARGS + ["--run-dir", str(afile / "sub")], env=POINT_MASS) == 2
+  err = capsys.readouterr().err.strip().splitlines()
+  assert len(err) == 1 and err[0].startswith(f"error: run folder {afile / 'sub'}"), err
+
+  def interrupted(*args, **kwargs):
+    raise KeyboardInterrupt
+  monkeypatch.setattr(cli, "train_run", interrupted)
+  assert cli.main(CLI_ARGS + ["--run-dir", str(tmp_path / "r")], env=POINT_MASS) == 130
+  err = capsys.readouterr().err.strip().splitlines()
+  assert len(err) == 1 and err[0].startswith("interrupted:") and "resume" in err[0], err
