@@ -272,7 +272,7 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
   env_obj, prog = get_program(env, env_kwargs, config, curriculum, representation, devices)
   params = (prog.place(t, prog.replicated)
             for t in condition_params(env_obj, config, eval_kwargs, conditions))
-  # padding seeds (only when the seeds do not split evenly over the devices): extra runs with
+  # padding seeds (to split the seeds evenly, at least 2 per device: sharding.py): extra runs with
   # keys of their own, dropped from every output and from the checkpoints
   n_pad = prog.pad_seeds(len(seeds))
   keys = jnp.stack([jax.random.PRNGKey(s) for s in seeds] +
@@ -281,6 +281,7 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
   run_dir = run_dir or os.path.join("runs", robot.replace(":", "_"))
   run = _Run(robot, config, prog, seeds, conditions, *params, keys, n_pad, run_dir,
              log or (lambda *_: None))
+  prog.check_memory(prog.template(keys, run.train_params))    # before any folder is made
   os.makedirs(run_dir, exist_ok=True)
   record = _record(run, env_kwargs, eval_kwargs, record_extra, curriculum, representation,
                    checkpoint_buffer)

@@ -2,6 +2,8 @@
 seeds, jitted, and split over the devices (a one-axis Mesh over the seed axis, shard_map)."""
 from __future__ import annotations
 
+import math
+import os
 import time
 
 import jax
@@ -29,7 +31,15 @@ class BatchedProgram:
   its S / n seeds of every condition (the runs are independent, so nothing crosses devices);
   S must then be a multiple of n -- ``pad_seeds`` says how many seeds to add (train_run adds
   and drops them). The per-seed result does not depend on n.
+
+  Every device also gets at least MIN_SEEDS_PER_DEVICE seeds: XLA compiles a size-1 vmapped
+  axis differently (the degenerate axis is dropped and other kernels chosen; measured on Hopper:
+  a lone seed's step-0 test return differs in the 6th digit and the curves part as learning
+  starts), while any per-device batch of 2 or more gives a seed bit-identical results. So a lone
+  seed runs beside a padding seed, and a seed's result does not depend on the batch it is in.
   """
+
+  MIN_SEEDS_PER_DEVICE = 2
 
   AXIS = "runs"
 
@@ -60,8 +70,10 @@ class BatchedProgram:
     self._compiled: dict = {}
 
   def pad_seeds(self, n_seeds: int) -> int:
-    """How many seeds to add so that every device gets as many."""
-    return -n_seeds % self.n_devices
+    """How many seeds to add so that every device gets as many, and at least
+    MIN_SEEDS_PER_DEVICE."""
+    per = max(self.MIN_SEEDS_PER_DEVICE, -(-n_seeds // self.n_devices))
+    return per * self.n_devices - n_seeds
 
   def describe(self, n_cond: int, n_seeds: int) -> str:
     """How the work is split, in words."""
@@ -71,9 +83,36 @@ class BatchedProgram:
     text = (f"{n_cond} condition(s) x {n_seeds} seed(s) on {self.n_devices} device(s) "
             f"({', '.join(kinds)}; {jax.process_count()} process(es))")
     if self.n_devices > 1:
-      text += (f": seeds split over the devices, {per} per device for each condition"
-               + (f" ({pad} padding seed(s) added and dropped)" if pad else ""))
+      text += f": seeds split over the devices, {per} per device for each condition"
+    if pad:
+      text += (f" ({pad} padding seed(s) added and dropped: every device runs at least "
+               f"{self.MIN_SEEDS_PER_DEVICE} seeds, so a seed's result is that of any batch)")
     return text
+
+  def check_memory(self, template, what: str = "the run") -> float:
+    """Refuses (ValueError, with the figures) a state that cannot fit: the bytes of
+    ``template`` (replay buffers, env states, networks) per device against the device's memory
+    (a GPU's bytes_limit; a CPU's physical memory, shared by its devices). Returns GB needed."""
+    need = sum(math.prod(x.shape) * np.dtype(x.dtype).itemsize
+               for x in jax.tree.leaves(template) if hasattr(x, "shape")
+               and not jax.dtypes.issubdtype(x.dtype, jax.dtypes.prng_key)) / self.n_devices
+    dev = self.devices[0]
+    stats = dev.memory_stats() if dev.platform != "cpu" else None
+    if stats and stats.get("bytes_limit"):
+      have, where = float(stats["bytes_limit"]), f"{dev.device_kind} memory"
+    else:
+      try:
+        have = float(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+      except (ValueError, OSError, AttributeError):
+        return need / 1e9
+      local = max(1, sum(d.process_index == jax.process_index() for d in self.devices))
+      have, where = have / local, "host memory" + (f" / {local} devices" if local > 1 else "")
+    if need > 0.9 * have:
+      raise ValueError(f"{what} needs about {need / 1e9:.1f} GB per device for its state "
+                       f"(replay buffers of every condition x seed, env states, networks), more "
+                       f"than the {have / 1e9:.1f} GB of {where}: lower --steps or "
+                       "--buffer-size, or train fewer seeds or conditions per run")
+    return need / 1e9
 
   def template(self, keys, tp):
     """The state's shapes for keys [S] (any S)."""

@@ -4,6 +4,7 @@ and not rewritten, a damaged latest checkpoint falls back to the intact one, and
 networks go non-finite stops with a clear error and NaN test returns."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import subprocess
@@ -87,3 +88,11 @@ def test_non_finite_networks_stop_the_run_with_nan_returns(tmp_path):
   last = df[df.env_steps == df.env_steps.max()]
   assert last[last.critic_lr > 1].test_return.isna().all()
   assert np.isfinite(last[last.critic_lr < 1].test_return).all()
+
+
+def test_a_run_that_cannot_fit_is_refused_up_front_with_the_figure(tmp_path):
+  huge = dataclasses.replace(RUN_CFG, total_steps=4 * 10**10, eval_every=10**10)
+  with pytest.raises(ValueError, match=r"needs about [\d.]+ GB per device .* more than the "
+                     r"[\d.]+ GB of"):
+    run.train_run(POINT_MASS, huge, run_dir=str(tmp_path / "never"), **RUN_KW)
+  assert not (tmp_path / "never").exists()
