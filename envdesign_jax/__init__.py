@@ -5,8 +5,8 @@ study's environment-design factors as jittable options, a vmapped TD3, and parit
 """
 from envdesign_jax.env import EnvState, LocomotionEnv, Transition, load_model, make
 from envdesign_jax.env_protocol import Env
-from envdesign_jax.factors import EnvConfig, EnvParams, make_params
+from envdesign_jax.factors import EnvConfig, EnvParams, batch_params, make_params
 from envdesign_jax.robots import ROBOTS, RobotSpec, get_robot
 
 __all__ = ["ROBOTS", "Env", "EnvConfig", "EnvParams", "EnvState", "LocomotionEnv", "RobotSpec",
-           "Transition", "get_robot", "load_model", "make", "make_params"]
+           "Transition", "batch_params", "get_robot", "load_model", "make", "make_params"]
