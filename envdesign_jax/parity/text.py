@@ -24,9 +24,10 @@ How each check is made:
    included). The port's own `step_from_data` (what `step_state` does after its physics) is run on
    the recorded next state (its data laid out as `mjx.step` leaves it: qpos/qvel final, poses and
    contacts at the start of the last substep) with the previous state's bookkeeping; its observation
-   is compared term group by term group with the original's (1e-4). Foot contact flags are compared
-   where the foot is unambiguously off (> 2 cm, Bullet's contact breaking threshold) or on
-   (penetrating > 2 mm) the floor.
+   is compared term group by term group with the original's (1e-4). Foot contact flags (note G):
+   Bullet's own flags against the rule "foot-floor distance < d" (d the link's contact breaking
+   threshold, the foot geoms' margin = gap), and the port's flags against Bullet's wherever the
+   distance is more than 0.5 mm from d (exact; within 0.5 mm of d reported).
    "port + Bullet link lag" rows feed the port's pure observation/reward functions
    (`observation.*`, `reward.*`) with the link poses the originals actually read (see note A): they
    are an independent recomputation of the lag (note A) from the pure functions.
@@ -53,8 +54,11 @@ How each check is made:
    (O(h x damping) ~ 2e-4 relative). Absolute velocity errors are reported.
 6. **Contact dynamics** (engines differ; wide bounds): 20 synced states from a random-action run,
    then 1 and 10 steps with the recorded actions: torso position and joint angle divergence;
-   zero action from the same reset state: fall step, final and lowest torso z; 100 random-policy
-   episodes in each engine (uniform actions, 1000-step limit): length and return.
+   zero action from the same reset state: fall step, final and lowest torso z; zero action from
+   the exact q = 0 pose: fall step (reported, note H); 100 random-policy episodes in each engine
+   (uniform actions, 1000-step limit): length, return (within 10 %, Welch's t reported; note G),
+   the fraction of steps each foot is flagged (0.05 absolute) and HalfCheetah's alive per step
+   (0.1: the alive term is +-1, so 0.05 of the steps flipped).
 """
 
 NOTES = """
@@ -81,23 +85,17 @@ negative of the originals' potential difference (error 2 |progress|, up to 14.7 
 fixed in the current `reward.py`; the "port + Bullet link lag" progress rows (<= 6e-6) are with the
 fix, and the remaining "port as is" progress error is note A alone.
 
-**C. Foot contact flags near the floor (engine difference).** Bullet's flag is "a contact manifold
-point with the floor exists", and manifold points persist until the separation exceeds the
-contact breaking threshold (0.02 m); new points appear at about the collision margin. So Bullet
-reports contact at positive separations up to ~1.1 cm (seen on Hopper) and the flag depends on
-history. The port flags a contact at MuJoCo distance < 0. On unambiguous states the flags agree
-exactly; on the band |d| < 2 cm they disagree in the share given by the "ambiguous" row. Matching it
-exactly would need Bullet's manifold history; a port threshold of ~5 mm (`CONTACT_DIST`) would
-shrink the disagreement but not remove it.
+**C. Foot contact flags near the floor (superseded by note G).** Before issue 11 the port flagged a
+foot only when it penetrated (MuJoCo distance < 0) and the flags disagreed with Bullet's on most
+states within 2 cm of the floor; note G gives Bullet's rule, measured, and the port's
+reproduction of it.
 
 **D. Contact dynamics (engine difference).** Bullet: sequential impulses, 5 iterations, ERP 0.9,
 friction as the product 0.8 x geom friction, 1 mm margin; the port: MuJoCo soft contacts
 (solref 0.01 1, Newton 1 iteration, pyramidal cone). One synced step diverges by the "1-step"
 rows, ten steps by the "10-step" rows; resting heights and fall times are in the zero-action rows.
-Random-policy returns agree within 4 % (Hopper, Walker2D); HalfCheetah's Bullet return is
--1262 vs the port's -394 per 1000 steps, most likely (not yet isolated) note C: Bullet flags
-shin/thigh contacts at up to ~1 cm separation, and each such flag makes the alive term -1 instead
-of +1. Ant episodes end earlier in Bullet (844 vs 990 steps). This report was generated after the fixes of notes A
+Random-policy returns: see the rows; HalfCheetah's was -1262 (Bullet) vs -394 (port) before the
+flag fix of note G and is now within a few per cent. This report was generated after the fixes of notes A
 and F (`python -m envdesign_jax.parity --all --out PARITY.md`, about 30 min on 2 CPU cores).
 
 **E. Free flight.** All five robots: velocity changes over one control step agree to <= 0.2 %
@@ -121,4 +119,56 @@ observed joint speed, electricity cost and the bridge's speed conversion using q
 (joint positions are the same angle in both). The port does exactly this (`env/physics.py`, the
 `axis_norm:*` numerics in assets/ant.xml and humanoid.xml); before it, the free-flight error was
 80 % (Ant) and 100 % (Humanoid).
+
+**G. Foot contact flags: Bullet's rule, measured, and reproduced (issue 11).** The originals set
+`feet_contact[i] = 1` when `(floor, -1)` is among the foot link's `getContactPoints`, i.e. while
+Bullet keeps a manifold point between them. Bullet adds a point below, and drops it above, the
+link's contact breaking threshold `0.02 x (|centre| + |half-extent|)` of the link's AABB in its COM
+frame (relative breaking threshold; fromto capsules carry Bullet's 0.04 convex margin on the
+half-extent, pos/size capsules and spheres none). Measured with the original's own flag code
+(`tools/measure_contact_flags.py`: the robot frozen in 4 poses, lowered through the floor and
+raised again in 0.1 mm steps): the flag switches at d (mm) = Hopper foot 6.543; Walker2D feet 4.899;
+HalfCheetah ffoot 4.989, fshin 6.239, fthigh 7.272, bfoot 5.521, bshin 7.904, bthigh 8.085; Ant
+feet 9.364; Humanoid feet 4.598, the same on the way down and up (no hysteresis) and in every
+pose; in 2000-step random-action rollouts "distance at the last collision pass < d" gives
+Bullet's flag with 0 mismatches on every foot (the "Bullet's vs the rule" rows re-check it on the
+200 transitions of check 2). The port: tools/build_assets writes margin = gap = d on the foot
+geoms (MuJoCo's meaning: the contact is reported from d on, force only on penetration); MJX's
+JAX collision driver ignores gap, so `env/model.py` reads d into `geom_flag_dist`, hands MJX
+margin - gap (= 0) and gap 0, and `env/readings.feet_contact` flags distance < d. The physics is
+bit-identical to before (qpos of 8 envs x 300 random-action steps per robot, max difference 0.0 on
+all five).
+Return rule: within 10 % of Bullet's mean, not Welch's t. Welch's t tests that the two engines'
+mean returns are equal; they are not (the contact solvers differ, note D), and with 100 episodes it
+rejects differences of a few per cent (HalfCheetah -1216 vs -1260, 3.5 %, p = 0.003; the Ant's
+mean moves by 5-19 % between episode seeds, p down to 2e-4), so it would measure the episode count,
+not parity, and passing it would not show closeness. A relative bound says how close is close
+enough, independently of n; Welch's t and p are printed in the row for information.
+HalfCheetah ffoot and bfoot (reported, not asserted): their flagged fraction is about 0.1 below
+Bullet's (100 episodes: ffoot 0.391 vs 0.291, bfoot 0.631 vs 0.540 in the flag-fix measurement),
+while the shins and thighs, which alone enter the reward, are within 0.03. The rule itself is exact
+(0 mismatches on Bullet's states, the port's flags equal to Bullet's on the same states); the
+difference is in how often the port's feet are within d of the floor. Measured under random actions
+(2000 Bullet steps, 16 x 250 port steps, the distance at the last collision pass): in contact
+Bullet's feet sit at the surface (median penetration 0.01 mm; 31 % of bfoot steps at 0 to 1 mm)
+while the port's soft contacts (solref 0.01 1) sink 0.8-1.0 mm (median) and spread to -5 mm; both
+are far below d (5.0 / 5.5 mm), so the resting offset changes no flag. What differs is the far
+side: the port's bfoot is more than 2 cm above the floor in 26 % of the steps against Bullet's 19 %
+(ffoot 25 % vs 21 %): the port's feet leave the floor more often and for longer, a contact-dynamics
+difference (note D), not the flag rule, and not fixable by applying the rule differently (a larger
+d for the port would only buy the fraction back by flagging states Bullet does not). The alive
+term, which reads the shins and thighs only, and the return are asserted.
+
+**H. Zero action from q = 0, and the Humanoid's joint-limit and electricity costs.**
+The row "zero action from q = 0: fall step" (every joint and speed 0, the pose the assets are
+built at) is reported, not asserted: Hopper 45 (Bullet) vs 111 (port) env steps; the other robots'
+values are in their tables (the issue saw Walker2D 58 vs 88, Humanoid 25 vs 46). From this pose
+both engines' planar robots are balanced on a symmetric contact and fall only once round-off or
+the first contact breaks the symmetry, so the fall step measures how each engine breaks it, not
+the dynamics the agent sees (from the reset distribution, the asserted "zero action: fall step"
+row agrees: Hopper 57 vs 57). Not yet isolated (issue 11, item 4, open): whether Bullet's first
+contact (sequential impulses, ERP 0.9, 1 mm margin, several manifold points on the capsule foot
+resolved one after another) tilts the robot where MuJoCo's simultaneous soft contact does not.
+The Humanoid's joints_at_limit (+20 %) and electricity (+6 %) gaps under random actions were not
+investigated in this round (issue 11, item 4, open).
 """  # noqa: E501  (PARITY.md's prose, kept line for line)
