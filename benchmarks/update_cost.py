@@ -35,7 +35,8 @@ def build(n_runs: int, obs: int, act: int, hidden, batch: int):
   shape = (n_runs, 2, batch)
   batches = Batch(obs=jax.random.normal(k[0], shape + (obs,)),
                   action=jax.random.uniform(k[1], shape + (act,), minval=-1, maxval=1),
-                  reward=jax.random.normal(k[2], shape), next_obs=jax.random.normal(k[3], shape + (obs,)),
+                  reward=jax.random.normal(k[2], shape),
+                  next_obs=jax.random.normal(k[3], shape + (obs,)),
                   terminated=jnp.zeros(shape), truncated=jnp.zeros(shape))
   keys = jax.random.split(jax.random.PRNGKey(2), (n_runs, 2))
 
