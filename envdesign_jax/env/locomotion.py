@@ -235,16 +235,23 @@ class LocomotionEnv(BraxFace):
                           "nonfinite_action": jnp.zeros((), jnp.float32)})
 
   def _env_step(self, params: EnvParams, state: EnvState, action: jax.Array) -> EnvState:
-    """One env step (``substeps`` physics steps) of a checked float32 action; a non-finite one
-    keeps the state and ends the episode."""
+    """One env step (``substeps`` physics steps) of a checked float32 action. The state is kept
+    as it was, the step pays 0 and the episode ends (terminated = 1) when the action is not
+    finite (info['nonfinite_action'] = 1), when the step's state or reward would come out
+    non-finite (e.g. a finite action of 1e20: its electricity cost overflows), and when the
+    state had already ended by a fall (an ended state is frozen, so stepping past an ending
+    keeps every value finite)."""
     finite = jnp.all(jnp.isfinite(action))
     a = jnp.where(finite, action, 0.0)
     data, costs = self.physics(params, state.data, a)
     new = self.step_from_data(params, state, data, a, costs)
+    sound = jnp.all(jnp.stack([jnp.all(jnp.isfinite(x)) for x in jax.tree.leaves(
+        (new.data, new.obs, new.reward, new.info)) if jnp.issubdtype(x.dtype, jnp.floating)]))
+    keep = ~finite | ~sound | (state.terminated > 0)
     bad = state.replace(reward=jnp.zeros(()), terminated=jnp.ones(()), truncated=jnp.zeros(()),
                         t=state.t + 1, info={**{k: jnp.zeros(()) for k in reward.TERMS},
-                                             "nonfinite_action": jnp.ones(())})
-    return jax.tree.map(lambda x, y: jnp.where(finite, x, y), new, bad)
+                                             "nonfinite_action": (~finite).astype(jnp.float32)})
+    return jax.tree.map(lambda x, y: jnp.where(keep, y, x), new, bad)
 
   def autoreset_step(self, params: EnvParams, state: EnvState, action: jax.Array):
     """step_state, then a fresh episode where this one ended. Returns (next_state, Transition);

@@ -137,6 +137,21 @@ class BatchedProgram:
       tp = self.place(tp, self.replicated)
     return self._init(keys, tp)
 
+  def _lay_out_empty(self, state):
+    """``state`` with its zero-size leaves (MJX data has some) laid out as the program expects:
+    XLA gives a program's zero-size outputs a sharding of its own, which the compiled period
+    then refuses as a sharding mismatch. They hold no data, so this moves nothing."""
+    if self.n_devices == 1:
+      return state
+
+    def fix(x):
+      if (x.size or getattr(x, "sharding", None) == self.run_sharding
+          or jax.dtypes.issubdtype(x.dtype, jax.dtypes.prng_key)):
+        return x
+      return jax.make_array_from_callback(x.shape, self.run_sharding,
+                                          lambda idx: np.zeros(x.shape, x.dtype)[idx])
+    return jax.tree.map(fix, state)
+
   @staticmethod
   def _signature(args):
     leaves, treedef = jax.tree.flatten(args)
@@ -162,6 +177,7 @@ class BatchedProgram:
     """One period (``period`` -1: the step-0 evaluation alone, its own small program). Over
     several hosts, pass tp/ep/ap laid out once by ``place(t, replicated)`` (train_run does); on
     one host JAX moves them to the mesh itself."""
+    state = self._lay_out_empty(state)
     if period < 0:
       return self._evaluate(state, ep)
     f = self._compiled.get(self._signature((state, tp, ep, ap)), self._period)

@@ -31,7 +31,7 @@ def test_results_do_not_depend_on_the_number_of_devices(tmp_path):
     # the returned state holds the 3 real seeds only (padding dropped), from n devices
     assert r[n]["state_shape"][:2] == [2, 3], r[n]["state_shape"]
   assert r["4"]["state_devices"] == 4 and r["1"]["state_devices"] == 1
-  assert "on 4 device(s)" in r["4"]["log"] and "1 padding seed" in r["4"]["log"], r["4"]["log"]
+  assert "on 4 device(s)" in r["4"]["log"] and "5 padding seed" in r["4"]["log"], r["4"]["log"]
   assert "on 2 device(s)" in r["2"]["log"] and "padding" in r["2"]["log"]
   for n in ("2", "1"):
     res = r[f"resumed_on_{n}"]
@@ -39,3 +39,27 @@ def test_results_do_not_depend_on_the_number_of_devices(tmp_path):
     np.testing.assert_allclose(res["test_return"], r["4"]["test_return"], rtol=1e-5, atol=1e-4)
   # the seeds differ from each other (the comparison is not between constant curves)
   assert len(set(np.round(one["test_return"], 3))) > 3
+
+
+def test_a_real_robot_on_two_devices_and_a_lone_seed_match_the_batch(tmp_path):
+  """Hopper (MJX data holds zero-size arrays) trains sharded over 2 virtual CPU devices, resumes
+  there, and every seed's curve equals its curve in a 1-device batch; a lone seed (run beside a
+  padding seed) equals its curve in the batch of 2 exactly (issue 12)."""
+  env = dict(os.environ)
+  env["XLA_FLAGS"] = (env.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=2")
+  env["JAX_PLATFORMS"] = "cpu"
+  p = subprocess.run([sys.executable, "-m", "tests.helpers.sharded_robot", str(tmp_path)],
+                     env=env, cwd=ROOT, capture_output=True, text=True, timeout=1800)
+  assert p.returncode == 0, p.stderr[-3000:]
+  line = [ln for ln in p.stdout.splitlines() if ln.startswith("RESULT ")][-1]
+  r = json.loads(line[len("RESULT "):])
+  assert r["n_devices_visible"] == 2
+  assert r["lone_1dev"]["1"] == r["pair_1dev"]["1"]              # bit for bit
+  assert "1 padding seed" in r["lone_1dev"]["log"]
+  for seed in ("0", "1"):
+    np.testing.assert_allclose(r["pair_2dev"][seed]["test_return"],
+                               r["pair_1dev"][seed]["test_return"], rtol=1e-5, atol=1e-4)
+    np.testing.assert_allclose(r["pair_2dev"][seed]["critic_loss"],
+                               r["pair_1dev"][seed]["critic_loss"], rtol=1e-4, atol=1e-5)
+  assert "on 2 device(s)" in r["pair_2dev"]["log"] and "resumed from" in r["pair_2dev"]["log"]
+  assert len(r["pair_2dev"]["0"]["test_return"]) == 3
