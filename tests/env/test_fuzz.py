@@ -13,7 +13,10 @@ import envdesign_jax as E
 from envdesign_jax import factors
 
 N_ENVS, N_STEPS = 64, 160
-ROBOTS = ("hopper", "walker2d", "halfcheetah", "ant", "humanoid")
+# Hopper (one of the robots that failed before the fix) in CI; the others compile for minutes on
+# CI's two cores, so they are marked slow: `pytest -m slow tests/env/test_fuzz.py` runs them.
+ROBOTS = ("hopper",) + tuple(pytest.param(r, marks=pytest.mark.slow)
+                             for r in ("walker2d", "halfcheetah", "ant", "humanoid"))
 
 
 def _actions(key, n_act):
