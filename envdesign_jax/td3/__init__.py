@@ -21,13 +21,12 @@ from envdesign_jax.td3.losses import (
     not_done,
     td3_target,
 )
-from envdesign_jax.td3.networks import Networks, critic_half, stack_critics
+from envdesign_jax.td3.networks import Networks
 from envdesign_jax.td3.program import TD3, RunnerState, TrainOutput, make_train
 from envdesign_jax.td3.representation import frozen_representation
 from envdesign_jax.td3.rollout import run_episodes
 
 __all__ = ["PRESETS", "STATIC_FIELDS", "TD3", "TRACED_FIELDS", "AgentParams", "AgentState",
            "Batch", "Buffer", "Networks", "Preset", "RunnerState", "TD3Config", "TrainOutput",
-           "actor_update", "agent_params", "critic_half", "critic_update",
-           "frozen_representation", "init_agent", "make_train", "not_done", "run_episodes",
-           "stack_critics", "td3_target"]
+           "actor_update", "agent_params", "critic_update", "frozen_representation",
+           "init_agent", "make_train", "not_done", "run_episodes", "td3_target"]

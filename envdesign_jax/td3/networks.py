@@ -60,10 +60,7 @@ class Networks:
 
   actor(params, obs [..., obs]) -> action [..., act] in [-1, 1] (tanh);
   q(critic, obs, action) -> (q1, q2) [...]; q1(...) the first critic only.
-  The twin critics are two independent MLPs on concat(obs, action) held as ONE stacked
-  pytree (every leaf [2, ...]: index 0 is Q1, 1 is Q2) and applied by a vmap over that axis, so
-  each layer of both is one batched matrix product (half the launches on a GPU) and Adam and
-  the soft target update treat both in one pass. ``stack_critics`` / ``critic_half`` convert.
+  Critic params are {"q1": ..., "q2": ...}, two independent MLPs on concat(obs, action).
   """
 
   def __init__(self, obs_size: int, action_size: int, hidden_sizes: Sequence[int],
@@ -91,8 +88,7 @@ class Networks:
     a = jnp.zeros((1, self.action_size), jnp.float32)
     actor = self.actor_net.init(ka, x, extra)
     xa = jnp.concatenate([x, a], axis=-1)
-    critic = stack_critics(self.critic_net.init(k1, xa, extra),
-                           self.critic_net.init(k2, xa, extra))
+    critic = {"q1": self.critic_net.init(k1, xa, extra), "q2": self.critic_net.init(k2, xa, extra)}
     return actor, critic
 
   def actor(self, params, obs):
@@ -101,22 +97,11 @@ class Networks:
 
   def q1(self, critic, obs, action):
     x, extra = self.features(obs)
-    xa = jnp.concatenate([x, action], -1)
-    return self.critic_net.apply(critic_half(critic, 0), xa, extra)[..., 0]
+    return self.critic_net.apply(critic["q1"], jnp.concatenate([x, action], -1), extra)[..., 0]
 
   def q(self, critic, obs, action):
     x, extra = self.features(obs)
     xa = jnp.concatenate([x, action], -1)
-    qs = jax.vmap(lambda p: self.critic_net.apply(p, xa, extra)[..., 0])(critic)
-    return qs[0], qs[1]
-
-
-def stack_critics(q1, q2):
-  """The stacked critic params (leaves [2, ...]) of two single-critic param trees."""
-  return jax.tree.map(lambda a, b: jnp.stack([a, b]), q1, q2)
-
-
-def critic_half(critic, i: int):
-  """Critic ``i`` (0: Q1, 1: Q2) of stacked critic params, as a single-critic param tree."""
-  return jax.tree.map(lambda x: x[i], critic)
+    return (self.critic_net.apply(critic["q1"], xa, extra)[..., 0],
+            self.critic_net.apply(critic["q2"], xa, extra)[..., 0])
 

@@ -26,8 +26,8 @@ def target_setup():
   nets = td3.Networks(1, 1, (2, 2))
   agent = td3.init_agent(nets, jax.random.PRNGKey(0))
   # Q1 = 2 relu(s') + 1, Q2 = 3 relu(s') - 1: min is Q2 at s' = 0.5 (0.5), Q1 at s' = 3 (7).
-  agent = agent.replace(critic_target=td3.stack_critics(_crafted_critic(2.0, 1.0),
-                                                        _crafted_critic(3.0, -1.0)))
+  agent = agent.replace(critic_target={"q1": _crafted_critic(2.0, 1.0),
+                                       "q2": _crafted_critic(3.0, -1.0)})
   batch = td3.Batch(
       obs=jnp.zeros((5, 1)), action=jnp.zeros((5, 1)),
       reward=jnp.array([1.0, 2.0, 3.0, 4.0, 5.0]),

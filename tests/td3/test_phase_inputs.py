@@ -14,9 +14,8 @@ def test_phase_inputs_reach_every_layer_of_actor_and_critics():
   actor, critic = nets.init(jax.random.PRNGKey(0))
   rows = [v["kernel"].shape[0] for _, v in sorted(actor["params"].items())]
   assert rows == [5 + 2, 16 + 2, 16 + 2]
-  for q in (0, 1):
-    crow = [v["kernel"].shape[0]
-            for _, v in sorted(td3_lib.critic_half(critic, q)["params"].items())]
+  for q in ("q1", "q2"):
+    crow = [v["kernel"].shape[0] for _, v in sorted(critic[q]["params"].items())]
     assert crow == [5 + 2 + 2, 16 + 2, 16 + 2]
   # zero every weight from the hidden units and the state: only the phase rows of the LAST layer
   # can still move the output
