@@ -39,5 +39,6 @@ def test_a_sweep_is_its_groups_train_runs(tmp_path):
   assert df.groupby("group")["condition"].nunique().to_dict() == {"default": 2,
                                                                   "batch_size=32": 1}
   direct = run.train_run(POINT_MASS, dataclasses.replace(RUN_CFG, batch_size=32),
-                         run_dir=str(tmp_path / "d"), **{**kw, "conditions": [{"action_scale": 1.0}]})
+                         run_dir=str(tmp_path / "d"),
+                         **{**kw, "conditions": [{"action_scale": 1.0}]})
   assert direct.curves.equals(res.runs["batch_size=32"].curves)
