@@ -18,8 +18,9 @@ install: $(STAMP)
 run: $(STAMP)
 	$(BIN)/python -m envdesign_jax.train
 
-# The tests CI runs (skips those marked slow).
+# The tests CI runs (skips those marked slow), after the linter.
 test: $(STAMP)
+	$(BIN)/ruff check .
 	$(BIN)/python -m pytest -q
 
 # Everything, the slow learning tests included.
