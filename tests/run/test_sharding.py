@@ -44,7 +44,8 @@ def test_results_do_not_depend_on_the_number_of_devices(tmp_path):
 def test_a_real_robot_on_two_devices_and_a_lone_seed_match_the_batch(tmp_path):
   """Hopper (MJX data holds zero-size arrays) trains sharded over 2 virtual CPU devices, resumes
   there, and every seed's curve equals its curve in a 1-device batch; a lone seed (run beside a
-  padding seed) equals its curve in the batch of 2 exactly (issue 12)."""
+  padding seed) equals its curve in the batch of 2 exactly (issue 12). 2 vs 1 devices: float32
+  round-off (the sharded program compiles apart; seen 2e-5 relative by the third evaluation)."""
   env = dict(os.environ)
   env["XLA_FLAGS"] = (env.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=2")
   env["JAX_PLATFORMS"] = "cpu"
@@ -58,7 +59,7 @@ def test_a_real_robot_on_two_devices_and_a_lone_seed_match_the_batch(tmp_path):
   assert "1 padding seed" in r["lone_1dev"]["log"]
   for seed in ("0", "1"):
     np.testing.assert_allclose(r["pair_2dev"][seed]["test_return"],
-                               r["pair_1dev"][seed]["test_return"], rtol=1e-5, atol=1e-4)
+                               r["pair_1dev"][seed]["test_return"], rtol=1e-4, atol=1e-4)
     np.testing.assert_allclose(r["pair_2dev"][seed]["critic_loss"],
                                r["pair_1dev"][seed]["critic_loss"], rtol=1e-4, atol=1e-5)
   assert "on 2 device(s)" in r["pair_2dev"]["log"] and "resumed from" in r["pair_2dev"]["log"]

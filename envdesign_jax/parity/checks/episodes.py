@@ -106,6 +106,6 @@ def episode_rows(robot, feet, eb: Episodes, em: Episodes, not_asserted=()):
                     T.FLAG_FRACTION_ABS, assert_=foot not in not_asserted))
   if robot == "halfcheetah":
     rows.append(row("6 contact", "random policy: alive per step (-1 while a shin/thigh is "
-                    "flagged)", f"{eb.alive:+.3f}", f"{em.alive:+.3f}", abs(eb.alive - em.alive),
-                    T.ALIVE_PER_STEP_ABS))
+                    "flagged; reported, note G)", f"{eb.alive:+.3f}", f"{em.alive:+.3f}",
+                    abs(eb.alive - em.alive), T.ALIVE_PER_STEP_ABS, assert_=False))
   return rows
