@@ -13,15 +13,22 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
-def test_results_do_not_depend_on_the_number_of_devices(tmp_path):
+def _run_on_devices(module: str, n_devices: int, tmp_path, timeout: int) -> dict:
+  """Runs ``python -m module tmp_path`` on ``n_devices`` virtual CPU devices (a fresh process:
+  the device count is fixed when JAX starts) and returns the JSON of its last RESULT line."""
   env = dict(os.environ)
-  env["XLA_FLAGS"] = (env.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=4")
+  env["XLA_FLAGS"] = (env.get("XLA_FLAGS", "")
+                      + f" --xla_force_host_platform_device_count={n_devices}")
   env["JAX_PLATFORMS"] = "cpu"
-  p = subprocess.run([sys.executable, "-m", "tests.helpers.sharded_sweep", str(tmp_path)],
-                     env=env, cwd=ROOT, capture_output=True, text=True, timeout=1200)
+  p = subprocess.run([sys.executable, "-m", module, str(tmp_path)], env=env, cwd=ROOT,
+                     capture_output=True, text=True, timeout=timeout)
   assert p.returncode == 0, p.stderr[-3000:]
   line = [ln for ln in p.stdout.splitlines() if ln.startswith("RESULT ")][-1]
-  r = json.loads(line[len("RESULT "):])
+  return json.loads(line[len("RESULT "):])
+
+
+def test_results_do_not_depend_on_the_number_of_devices(tmp_path):
+  r = _run_on_devices("tests.helpers.sharded_sweep", 4, tmp_path, timeout=1200)
   assert r["n_devices_visible"] == 4
   one = r["1"]
   for n in ("2", "4"):
@@ -46,14 +53,7 @@ def test_a_real_robot_on_two_devices_and_a_lone_seed_match_the_batch(tmp_path):
   there, and every seed's curve equals its curve in a 1-device batch; a lone seed (run beside a
   padding seed) equals its curve in the batch of 2 exactly (issue 12). 2 vs 1 devices: float32
   round-off (the sharded program compiles apart; seen 2e-5 relative by the third evaluation)."""
-  env = dict(os.environ)
-  env["XLA_FLAGS"] = (env.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=2")
-  env["JAX_PLATFORMS"] = "cpu"
-  p = subprocess.run([sys.executable, "-m", "tests.helpers.sharded_robot", str(tmp_path)],
-                     env=env, cwd=ROOT, capture_output=True, text=True, timeout=1800)
-  assert p.returncode == 0, p.stderr[-3000:]
-  line = [ln for ln in p.stdout.splitlines() if ln.startswith("RESULT ")][-1]
-  r = json.loads(line[len("RESULT "):])
+  r = _run_on_devices("tests.helpers.sharded_robot", 2, tmp_path, timeout=1800)
   assert r["n_devices_visible"] == 2
   assert r["lone_1dev"]["1"] == r["pair_1dev"]["1"]              # bit for bit
   assert "1 padding seed" in r["lone_1dev"]["log"]
