@@ -1,0 +1,206 @@
+"""The study's runs as jobs: one job is one condition of one robot, its options put in a
+canonical form (values equal to the defaults dropped), so that the same run asked for by two
+sections (every section's baseline, kappa = 0, lambda = 1, AR = 1, ...) is trained once.
+
+Jobs that share a static config (robot, static env options, static TD3 fields, curriculum,
+representation) train as ONE program: run.sweep's grouping (group_conditions), one run folder
+per group under ``<out>/runs/<robot>/``, named by the group's static options and a hash of what
+it holds. A job is done when some finished folder there holds it (same TD3 config, seeds and
+options): rerunning trains only what is missing.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+
+import pandas as pd
+
+from envdesign_jax.factors import EnvConfig
+from envdesign_jax.run import condition_label, curriculum_specs, group_conditions, make_env
+from envdesign_jax.run.sweep import STATIC_ENV_OPTIONS
+from envdesign_jax.study.sections import Condition
+from envdesign_jax.td3 import STATIC_FIELDS, TRACED_FIELDS, TD3Config
+
+_ENV_DEFAULTS: dict = {}
+
+
+def _env_defaults(robot: str) -> dict:
+  """The robot's default traced factors (Humanoid's survival bonus is 2, the others' 1)."""
+  if robot not in _ENV_DEFAULTS:
+    p = make_env(robot).default_params
+    _ENV_DEFAULTS[robot] = {f.name: float(getattr(p, f.name)) for f in dataclasses.fields(p)}
+  return _ENV_DEFAULTS[robot]
+
+
+def _same(a, b) -> bool:
+  if isinstance(a, (list, tuple)) or isinstance(b, (list, tuple)):
+    return list(a) == list(b)
+  return a == b
+
+
+@dataclasses.dataclass(frozen=True)
+class Job:
+  """One condition x every seed: ``static_env``, ``static_agent``, ``traced`` and
+  ``curriculum`` are sorted (key, value) tuples; ``representation`` a resolved spec or None."""
+
+  robot: str
+  static_env: tuple = ()
+  static_agent: tuple = ()
+  traced: tuple = ()
+  curriculum: tuple = ()
+  representation: str | None = None
+
+  @property
+  def group_key(self):
+    return (self.robot, self.static_env, self.static_agent, self.curriculum, self.representation)
+
+  def config(self, base: TD3Config) -> TD3Config:
+    return dataclasses.replace(base, **dict(self.static_agent))
+
+  def record(self, base: TD3Config, seeds) -> dict:
+    """What config.json of a folder holding this job says (folder.IDENTITY_KEYS but the
+    conditions), in json form."""
+    return json.loads(json.dumps({
+        "robot": self.robot, "td3": self.config(base).to_dict(), "seeds": list(seeds),
+        "env_kwargs": dict(self.static_env), "eval_kwargs": {},
+        "curriculum": dict(self.curriculum), "representation": self.representation}))
+
+
+def fit_to_repeat(base: TD3Config, repeat: int) -> dict:
+  """Static TD3 overrides making the step counts multiples of repeat * policy_freq (needed for
+  AR = 3: 5000 and 1M are not multiples of 6): eval_every and start_steps rounded down to
+  multiples, total_steps = the same number of evaluations of the new period."""
+  unit = repeat * base.policy_freq
+  if base.eval_every % unit == 0 and base.start_steps % unit == 0:
+    return {}
+  every = max(unit, base.eval_every // unit * unit)
+  return {"eval_every": every, "start_steps": base.start_steps // unit * unit,
+          "total_steps": base.total_steps // base.eval_every * every}
+
+
+def make_job(robot: str, cond: Condition, base: TD3Config) -> Job:
+  """The canonical job of ``cond`` on ``robot`` (placeholders must be resolved already)."""
+  env_defaults = _env_defaults(robot)
+  config_defaults = EnvConfig()
+  static_env, static_agent, traced = {}, {}, {}
+  opts = dict(cond.options)
+  for k, v in opts.items():
+    if k in STATIC_ENV_OPTIONS:
+      if not _same(v, getattr(config_defaults, k)):
+        static_env[k] = v
+    elif k in STATIC_FIELDS:
+      if not _same(v, getattr(base, k)):
+        static_agent[k] = list(v) if isinstance(v, tuple) else v
+    elif k in TRACED_FIELDS:
+      if float(v) != float(getattr(base, k)):
+        traced[k] = float(v)
+    elif k.startswith("eval_") and k[5:] in env_defaults:
+      if float(v) != float(opts.get(k[5:], env_defaults[k[5:]])):
+        traced[k] = float(v)
+    elif k in env_defaults:
+      if float(v) != env_defaults[k]:
+        traced[k] = float(v)
+    else:
+      raise ValueError(f"condition {cond.name!r}: unknown option {k!r}")
+  if static_env.get("action_repeat", 1) > 1:
+    static_agent.update(fit_to_repeat(dataclasses.replace(base, **static_agent),
+                                      static_env["action_repeat"]))
+  cur = curriculum_specs(cond.curriculum) if cond.curriculum else {}
+  return Job(robot, tuple(sorted(static_env.items())),
+             tuple(sorted((k, tuple(v) if isinstance(v, list) else v)
+                          for k, v in static_agent.items())),
+             tuple(sorted(traced.items())), tuple(sorted(cur.items())), cond.representation)
+
+
+def group_jobs(jobs) -> list[list[Job]]:
+  """Jobs split into programs: run.sweep's grouping of their options (one static config per
+  group), with the curriculum and representation (which shape the program too) and the robot
+  apart; order of first appearance, the baseline (no traced options) first in its group."""
+  by_key: dict = {}
+  for j in dict.fromkeys(jobs):              # distinct, in order
+    by_key.setdefault(j.group_key, []).append(j)
+  out = []
+  for members in by_key.values():
+    # the sweep's grouping of the static options must agree (one group per static config)
+    opts = [{**dict(j.static_env), **dict(j.static_agent), **dict(j.traced)} for j in members]
+    assert len(group_conditions(opts)) == 1
+    out.append(sorted(members, key=lambda j: len(j.traced) > 0))
+  return out
+
+
+def folder_name(group: list[Job], base: TD3Config, seeds) -> str:
+  """``<static options>[+curriculum][+representation]-<hash>``: the hash of everything that makes
+  the folder's run (record and the conditions), so the same group always gets the same folder."""
+  j = group[0]
+  label = ",".join(f"{k}={'-'.join(map(str, v)) if isinstance(v, tuple) else v}"
+                   for k, v in j.static_env + j.static_agent
+                   if k not in ("eval_every", "start_steps", "total_steps")) or "default"
+  if j.curriculum:
+    label += "+curriculum"
+  if j.representation:
+    label += "+representation"
+  blob = json.dumps([j.record(base, seeds), [list(x.traced) for x in group]], sort_keys=True)
+  return f"{label}-{hashlib.sha1(blob.encode()).hexdigest()[:8]}"
+
+
+@dataclasses.dataclass
+class Folder:
+  """A run folder under <out>/runs/<robot>: its record, curves and progress."""
+
+  path: str
+  record: dict
+  curves: pd.DataFrame | None
+  n_evals: int          # evaluations done (per condition and seed; 0 if none)
+  n_total: int          # evaluations of a finished run
+
+  @property
+  def finished(self) -> bool:
+    return self.n_evals == self.n_total
+
+  def holds(self, job: Job, base: TD3Config, seeds) -> bool:
+    want = job.record(base, seeds)
+    if any(json.loads(json.dumps(self.record.get(k))) != v for k, v in want.items()):
+      return False
+    return dict(job.traced) in [json.loads(json.dumps(c)) for c in self.record["conditions"]]
+
+  def condition_index(self, job: Job) -> int:
+    return [json.loads(json.dumps(c)) for c in self.record["conditions"]].index(dict(job.traced))
+
+
+def read_folder(path: str) -> Folder | None:
+  cfg = os.path.join(path, "config.json")
+  if not os.path.isfile(cfg):
+    return None
+  with open(cfg) as f:
+    record = json.load(f)
+  td3 = record["td3"]
+  n_total = td3["total_steps"] // td3["eval_every"] + 1
+  curves, n = None, 0
+  if os.path.isfile(os.path.join(path, "curves.csv")):
+    curves = pd.read_csv(os.path.join(path, "curves.csv"))
+    runs = len(record["conditions"]) * len(record["seeds"])
+    n = len(curves) // max(runs, 1) if len(curves) % max(runs, 1) == 0 else 0
+  return Folder(path, record, curves, n, n_total)
+
+
+def scan(out: str, robot: str) -> list[Folder]:
+  """Every run folder of ``robot`` under ``out``/runs, finished ones first."""
+  root = os.path.join(out, "runs", robot)
+  found = [read_folder(os.path.join(root, d)) for d in sorted(os.listdir(root))] \
+      if os.path.isdir(root) else []
+  return sorted([f for f in found if f is not None], key=lambda f: not f.finished)
+
+
+def locate(job: Job, out: str, base: TD3Config, seeds) -> Folder | None:
+  """The folder holding ``job`` (a finished one if any, else the furthest along), or None."""
+  found = [f for f in scan(out, job.robot) if f.holds(job, base, seeds)]
+  return max(found, key=lambda f: (f.finished, f.n_evals)) if found else None
+
+
+def job_curves(job: Job, folder: Folder) -> pd.DataFrame:
+  """The curves rows of ``job`` in ``folder`` (its condition column as train_run wrote it)."""
+  if folder.curves is None or folder.n_evals == 0:
+    return pd.DataFrame()
+  return folder.curves[folder.curves["condition"].astype(str) == condition_label(dict(job.traced))]

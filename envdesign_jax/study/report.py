@@ -1,0 +1,227 @@
+"""A section's outputs under <out>/<section>/: curves.csv (tidy, every run), figure.png (one
+panel per robot, mean and 95 % bootstrap band over seeds per condition), table.md / table.csv
+(final test return = mean of the last 3 evaluations, and the area under the curve, mean and 95 %
+CI over seeds), findings.json (each condition against the section's reference), README.md
+(how it was made, what is missing); and <out>/STUDY.md from every section's findings."""
+from __future__ import annotations
+
+import datetime
+import json
+import os
+import subprocess
+
+import jax
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from envdesign_jax import stats
+from envdesign_jax.study.generalisation import generalisation_markdown
+
+CURVE_COLUMNS = ("seed", "env_steps", "test_return", "test_return_std", "test_length",
+                 "train_return", "condition")
+LAST = 3            # final test return: the mean of the last LAST evaluations
+LEVEL = 0.95
+
+
+def commit() -> str:
+  """``<sha> (dirty)`` of the checkout this code runs from; $ENVDESIGN_COMMIT where there is no
+  git checkout (a device machine gets a copy of the working tree)."""
+  if os.environ.get("ENVDESIGN_COMMIT"):
+    return os.environ["ENVDESIGN_COMMIT"] + " (given by $ENVDESIGN_COMMIT)"
+  here = os.path.dirname(os.path.abspath(__file__))
+  try:
+    sha = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                         cwd=here).stdout.strip()
+    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                           capture_output=True, text=True, cwd=here).stdout.strip()
+  except OSError:
+    sha, dirty = "", ""
+  return (sha + (" (dirty: uncommitted changes)" if dirty else "")) if sha else \
+      "unknown (no git checkout; set $ENVDESIGN_COMMIT)"
+
+
+def finished_curves(curves: pd.DataFrame) -> pd.DataFrame:
+  """The rows of finished runs with a finite test return (what tables and findings use)."""
+  if curves.empty:
+    return curves
+  ok = curves[curves["finished"].astype(bool)]
+  bad = ok.groupby(["robot", "condition"])["test_return"].transform(lambda x: ~np.isfinite(x).all())
+  return ok[~bad.astype(bool)]
+
+
+def table(curves: pd.DataFrame) -> pd.DataFrame:
+  """stats.summary_table by robot and condition of the finished runs."""
+  done = finished_curves(curves)
+  if done.empty:
+    return pd.DataFrame()
+  return stats.summary_table(done, by=("robot", "condition"), last=LAST, level=LEVEL)
+
+
+def _ci(m, lo, hi, digits=1) -> str:
+  return f"{m:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def table_markdown(t: pd.DataFrame) -> str:
+  if t.empty:
+    return "No condition has finished yet.\n"
+  lines = [f"| robot | condition | seeds | final test return, mean [{LEVEL:.0%} CI] | "
+           f"area under the curve, mean [{LEVEL:.0%} CI] |", "|---|---|---:|---:|---:|"]
+  for r in t.itertuples():
+    lines.append(f"| {r.robot} | {r.condition} | {r.n_seeds} | "
+                 f"{_ci(r.final, r.final_lo, r.final_hi)} | {_ci(r.auc, r.auc_lo, r.auc_hi)} |")
+  return "\n".join(lines) + "\n"
+
+
+def findings(curves: pd.DataFrame, reference: str, section: str) -> list[dict]:
+  """Each finished condition against ``reference`` on the same robot, paired by seed (the same
+  seeds everywhere): the mean difference of final return and of AUC over the common seeds and
+  their bootstrap CIs (stats.bootstrap_ci of the per-seed differences)."""
+  done = finished_curves(curves)
+  if done.empty:
+    return []
+  scores = stats.per_seed_scores(done, by=("robot", "condition"), last=LAST)
+  out = []
+  for robot, g in scores.groupby("robot", sort=False):
+    ref = g[g.condition == reference].set_index("seed")
+    if ref.empty:
+      continue
+    for cond, h in g[g.condition != reference].groupby("condition", sort=False):
+      h = h.set_index("seed")
+      seeds = sorted(set(h.index) & set(ref.index))
+      f = {"section": section, "robot": robot, "condition": cond, "reference": reference,
+           "n_seeds": len(seeds), "env_steps": int(done[(done.robot == robot) &
+                                                       (done.condition == cond)].env_steps.max())}
+      for m in ("final", "auc"):
+        d = h.loc[seeds, m].to_numpy() - ref.loc[seeds, m].to_numpy()
+        f[m], f[m + "_lo"], f[m + "_hi"] = stats.bootstrap_ci(d, level=LEVEL)
+      out.append(f)
+  return out
+
+
+def finding_line(f: dict) -> str:
+  """One sentence: which ends higher and which learns faster, by how much, with the CI."""
+  def say(m, up, down, same):
+    d, lo, hi = f[m], f[m + "_lo"], f[m + "_hi"]
+    word = up if lo > 0 else down if hi < 0 else same
+    return f"{word} ({d:+.1f}, {LEVEL:.0%} CI {lo:+.1f} to {hi:+.1f})"
+  end = say("final", "ends higher", "ends lower", "ends no differently")
+  speed = say("auc", "learns faster", "learns slower", "learns no faster or slower")
+  return (f"{f['robot']}: **{f['condition']}** vs {f['reference']}: {end} in final test "
+          f"return, {speed} by the area under the curve; {f['n_seeds']} seeds, "
+          f"{f['env_steps']} env steps")
+
+
+def figure(curves: pd.DataFrame, path: str, title: str):
+  """One panel per robot: per condition the mean test return over seeds and its 95 % band."""
+  ok = curves[np.isfinite(curves["test_return"])] if not curves.empty else curves
+  robots = list(dict.fromkeys(ok["robot"])) if not ok.empty else []
+  fig = Figure(figsize=(4.6 * max(1, len(robots)), 3.8))
+  axes = fig.subplots(1, max(1, len(robots)), squeeze=False)[0]
+  band = stats.curve_band(ok, by=("robot", "condition"), level=LEVEL) if robots else None
+  for ax, robot in zip(axes, robots):
+    for cond, g in band[band.robot == robot].groupby("condition", sort=False):
+      n = int(g["n"].max())
+      ax.plot(g.env_steps, g["mean"], label=f"{cond} ({n} seeds)")
+      ax.fill_between(g.env_steps, g["lo"], g["hi"], alpha=0.2)
+    ax.set_title(robot)
+    ax.set_xlabel("env steps")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+  axes[0].set_ylabel(f"test return (mean, {LEVEL:.0%} CI over seeds)")
+  fig.suptitle(title)
+  fig.tight_layout()
+  fig.savefig(path, dpi=110)
+
+
+def _readme(sec, status, s, command, stage_info, t_md, gen_md) -> str:
+  devices = ", ".join(f"{d.platform}:{d.device_kind}" for d in jax.devices())
+  missing = [r for r in status if r["status"] != "finished"]
+  lines = [f"# {sec.title} (`{sec.name}`)", "", sec.about + ".", "",
+           f"- command: `{command}`", f"- commit: {commit()}",
+           f"- device(s): {devices} (jax {jax.__version__})",
+           f"- seeds: {list(s.seeds)} (the same in every condition)",
+           f"- budget: {s.config.total_steps} env steps per run; TD3 settings "
+           f"`{json.dumps(s.config.to_dict())}`",
+           f"- written {datetime.datetime.now(datetime.UTC):%Y-%m-%d %H:%M} UTC",
+           "", "## Status", "",
+           ("Every condition finished." if not missing else
+            f"{len(missing)} of {len(status)} condition(s) not finished (cut off or waiting); "
+            "rerunning the command trains only what is missing."), "",
+           "| robot | condition | status | run folder |", "|---|---|---|---|"]
+  lines += [f"| {r['robot']} | {r['condition']} | {r['status']} | {r['folder']} |"
+            for r in status]
+  if stage_info:
+    lines += ["", "## Stages", ""]
+    for robot, info in stage_info.items():
+      p = info.get("period")
+      per = (f"; gait period T = {p['period']:.4f} s (median over joints of "
+             f"{[round(x, 4) for x in p['per_joint']]}, a {p['steps']}-step episode)"
+             if p and p.get("period") else f"; no gait period ({p['reason']})" if p else "")
+      lines.append(f"- {robot}: baseline controller = seed {info['seed']} of "
+                   f"`{info['folder']}` (highest final test return){per}")
+  lines += ["", "## Table", "", f"Final test return = mean of the last {LAST} evaluations "
+            f"(each the mean of {s.config.eval_episodes} deterministic test episodes); area under "
+            "the curve = the trapezoid of the test return over env steps / the step span (the "
+            f"mean return over training); mean over seeds and {LEVEL:.0%} percentile-bootstrap "
+            "CI. Finished runs only.", "", t_md]
+  if gen_md:
+    lines += ["## Generalisation", "", gen_md]
+  lines += ["## Files", "", "curves.csv (every run, tidy), figure.png, table.md, table.csv, "
+            "findings.json" + (", generalisation.csv, generalisation.md" if gen_md else "") +
+            "; the run folders are under ../runs/<robot>/ (shared by the sections).", ""]
+  return "\n".join(lines)
+
+
+def write_section(sec, curves: pd.DataFrame, status: list[dict], s, command: str,
+                  stage_info: dict | None = None, generalisation: pd.DataFrame | None = None):
+  d = os.path.join(s.out, sec.name)
+  os.makedirs(d, exist_ok=True)
+  curves.to_csv(os.path.join(d, "curves.csv"), index=False)
+  figure(curves, os.path.join(d, "figure.png"),
+         f"{sec.title}: TD3 test return ({len(s.seeds)} seeds, {s.config.total_steps} env steps)")
+  t = table(curves)
+  t.to_csv(os.path.join(d, "table.csv"), index=False)
+  t_md = table_markdown(t)
+  with open(os.path.join(d, "table.md"), "w") as f:
+    f.write(t_md)
+  gen_md = generalisation_markdown(generalisation) if generalisation is not None else ""
+  if gen_md:
+    with open(os.path.join(d, "generalisation.md"), "w") as f:
+      f.write(gen_md)
+  fs = findings(curves, sec.reference, sec.name)
+  with open(os.path.join(d, "findings.json"), "w") as f:
+    json.dump({"section": sec.name, "title": sec.title, "budget": s.config.total_steps,
+               "seeds": list(s.seeds), "commit": commit(), "command": command,
+               "findings": fs, "lines": [finding_line(x) for x in fs],
+               "missing": [f"{r['robot']} {r['condition']}: {r['status']}" for r in status
+                           if r["status"] != "finished"]}, f, indent=2)
+  with open(os.path.join(d, "README.md"), "w") as f:
+    f.write(_readme(sec, status, s, command, stage_info, t_md, gen_md))
+
+
+def write_study(out: str):
+  """<out>/STUDY.md: every section's finding lines (from its findings.json)."""
+  parts = ["# The study: findings by section", "",
+           "Written by `python -m envdesign_jax.study` from each section's findings.json: each "
+           "condition against the section's reference on the same robot, the mean over seeds of "
+           "the per-seed difference (same seeds) in final test return and in area under the "
+           f"curve, with its {LEVEL:.0%} bootstrap CI; 'ends higher' / 'learns faster' only where "
+           "the CI excludes 0. The budget is stated on every line.", ""]
+  for name in sorted(os.listdir(out)) if os.path.isdir(out) else []:
+    path = os.path.join(out, name, "findings.json")
+    if not os.path.isfile(path):
+      continue
+    with open(path) as f:
+      fj = json.load(f)
+    parts += [f"## {fj['title']} (`{name}`)", "",
+              f"{len(fj['seeds'])} seeds x {fj['budget']} env steps; commit {fj['commit']}; "
+              f"`{fj['command']}`", ""]
+    parts += [f"- {line}" for line in fj["lines"]] or ["- no finished comparison yet"]
+    parts += [f"- missing: {m}" for m in fj["missing"]]
+    parts.append("")
+  tmp = os.path.join(out, "STUDY.md.tmp")
+  os.makedirs(out, exist_ok=True)
+  with open(tmp, "w") as f:
+    f.write("\n".join(parts))
+  os.replace(tmp, os.path.join(out, "STUDY.md"))

@@ -1,0 +1,185 @@
+"""Running sections: every selected section's first-stage conditions trained together (a run
+asked for by several sections once, one program per static group), then the stages that need a
+trained baseline (the phase period, the pre-trained representation), then the ISD
+generalisation test, then each section's curves, figure, table and README, and STUDY.md."""
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+
+import pandas as pd
+
+from envdesign_jax.run import condition_label, resolve_representation
+from envdesign_jax.study import report, stages
+from envdesign_jax.study.jobs import job_curves, locate, make_job
+from envdesign_jax.study.sections import BASELINE, PERIOD, Condition, Section
+from envdesign_jax.study.train import Settings, train_jobs
+
+
+@dataclasses.dataclass
+class Entry:
+  """One condition of a section on a robot: its job once known, and why not otherwise."""
+
+  section: str
+  robot: str
+  cond: Condition
+  job: object = None
+  note: str = ""
+
+
+def _plan(sections, robots, s: Settings) -> list[Entry]:
+  entries = []
+  for sec in sections:
+    for robot in robots or sec.robots:
+      for c in sec.conditions(robot, s.config.total_steps):
+        job = make_job(robot, c, s.config) if c.stage == 1 else None
+        entries.append(Entry(sec.name, robot, c, job))
+  return entries
+
+
+def _stage_file(s: Settings, section: str) -> str:
+  return os.path.join(s.out, section, "stages.json")
+
+
+def _read_json(path: str) -> dict:
+  if not os.path.isfile(path):
+    return {}
+  with open(path) as f:
+    return json.load(f)
+
+
+def _write_json(path: str, obj):
+  os.makedirs(os.path.dirname(path), exist_ok=True)
+  with open(path + ".tmp", "w") as f:
+    json.dump(obj, f, indent=2)
+  os.replace(path + ".tmp", path)
+
+
+def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: bool) -> dict:
+  """{"folder", "seed", "period"...} of the section's trained baseline on ``robot`` (cached in
+  <section>/stages.json), or {"waiting": why} while the baseline is not finished."""
+  ref = next(e for e in entries if e.section == sec.name and e.robot == robot
+             and e.cond.name == sec.reference)
+  folder = locate(ref.job, s.out, s.config, s.seeds)
+  if folder is None or not folder.finished:
+    return {"waiting": f"its stage needs the finished {sec.reference!r} run first"}
+  cache = _read_json(_stage_file(s, sec.name))
+  info = cache.get(robot, {})
+  if info.get("folder") != os.path.basename(folder.path) or (need_period and
+                                                             "period" not in info):
+    seed = stages.best_seed(ref.job, folder)
+    info = {"folder": os.path.basename(folder.path), "seed": seed,
+            "representation": stages.representation_spec(ref.job, folder, seed)}
+    if need_period:
+      info["period"] = stages.gait_period(ref.job, folder, seed)
+    cache[robot] = info
+    _write_json(_stage_file(s, sec.name), cache)
+  info["path"] = folder.path
+  return info
+
+
+def _resolve(entries, sections, s: Settings):
+  """Jobs for the stage-2 conditions whose baseline is trained (placeholders filled in)."""
+  by_name = {sec.name: sec for sec in sections}
+  for e in entries:
+    if e.job is not None:
+      continue
+    sec = by_name[e.section]
+    need_period = PERIOD in e.cond.options.values()
+    info = _baseline_info(sec, e.robot, entries, s, need_period)
+    if "waiting" in info:
+      e.note = info["waiting"]
+      continue
+    opts = dict(e.cond.options)
+    if need_period:
+      period = info["period"]
+      if period["period"] is None:
+        e.note = f"no gait period found in the baseline's episode ({period['reason']})"
+        continue
+      opts = {k: (period["period"] if v == PERIOD else v) for k, v in opts.items()}
+    rep = e.cond.representation
+    if rep == BASELINE:
+      seed = info["seed"]
+      rep = resolve_representation(os.path.join(info["path"]) + f":{seed}")
+    e.job = make_job(e.robot, dataclasses.replace(e.cond, options=opts, representation=rep),
+                     s.config)
+
+
+def _generalisation(sec: Section, entries, s: Settings) -> pd.DataFrame | None:
+  """Every finished kappa policy tested on every kappa of the section (one program per folder);
+  cached in <section>/generalisation.csv and redone only when rows are missing."""
+  path = os.path.join(s.out, sec.name, "generalisation.csv")
+  old = pd.read_csv(path) if os.path.isfile(path) else pd.DataFrame()
+  frames = []
+  for robot in dict.fromkeys(e.robot for e in entries if e.section == sec.name):
+    mine = [e for e in entries if e.section == sec.name and e.robot == robot and e.job]
+    values = [float(e.cond.options["kappa"]) for e in mine]
+    done = {}
+    for e in mine:
+      f = locate(e.job, s.out, s.config, s.seeds)
+      if f is not None and f.finished:
+        done.setdefault(f.path, (f, []))[1].append(e)
+    for f, es in done.values():
+      want = len(es) * len(values) * len(s.seeds)
+      have = old[(old.robot == robot) & old.condition.isin([e.cond.name for e in es])] \
+          if len(old) else old
+      if len(have) == want:
+        frames.append(have)
+        continue
+      df = stages.cross_test(f, [e.job for e in es], "kappa", values, s.config.eval_episodes)
+      names = {condition_label(dict(e.job.traced)): e.cond.name for e in es}
+      frames.append(df.assign(robot=robot, condition=df.condition.map(names),
+                              train_value=df.condition.map(
+                                  {condition_label(dict(e.job.traced)):
+                                   float(e.cond.options["kappa"]) for e in es})))
+  if not frames:
+    return None
+  out = pd.concat(frames, ignore_index=True)
+  os.makedirs(os.path.dirname(path), exist_ok=True)
+  out.to_csv(path, index=False)
+  return out
+
+
+def collect(sec_name: str, entries, s: Settings) -> tuple[pd.DataFrame, list[dict]]:
+  """(tidy curves of every run of the section, one status row per condition)."""
+  frames, status = [], []
+  for e in (e for e in entries if e.section == sec_name):
+    row = {"robot": e.robot, "condition": e.cond.name, "folder": "", "evaluations": 0}
+    f = locate(e.job, s.out, s.config, s.seeds) if e.job is not None else None
+    if f is None:
+      row["status"] = e.note or "not started"
+    else:
+      rows = job_curves(e.job, f)
+      row.update(folder=os.path.relpath(f.path, s.out), evaluations=f.n_evals,
+                 total=f.n_total, status="finished" if f.finished else
+                 f"partial ({f.n_evals} of {f.n_total} evaluations)")
+      if len(rows):
+        keep = [c for c in report.CURVE_COLUMNS if c in rows.columns]
+        frames.append(rows[keep].assign(section=sec_name, robot=e.robot,
+                                        condition=e.cond.name, finished=f.finished,
+                                        run_folder=row["folder"]))
+    status.append(row)
+  curves = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+  return curves, status
+
+
+def run_sections(sections: list[Section], robots, s: Settings, command: str,
+                 train: bool = True) -> dict:
+  """Trains what is missing of ``sections`` (on ``robots``, default each section's own), then
+  writes every section's outputs and STUDY.md. Returns {section: (curves, status)}."""
+  entries = _plan(sections, robots, s)
+  if train:
+    train_jobs([e.job for e in entries if e.job is not None], s)
+  _resolve(entries, sections, s)
+  if train:
+    train_jobs([e.job for e in entries if e.job is not None], s)
+  out = {}
+  for sec in sections:
+    gen = _generalisation(sec, entries, s) if sec.generalisation else None
+    curves, status = collect(sec.name, entries, s)
+    info = _read_json(_stage_file(s, sec.name))
+    report.write_section(sec, curves, status, s, command, stage_info=info, generalisation=gen)
+    out[sec.name] = (curves, status)
+  report.write_study(s.out)
+  return out

@@ -1,0 +1,68 @@
+"""Training the study's jobs: what is missing, one program per static group (train_run on the
+group's folder), the groups one after the other within one deadline for the whole call."""
+from __future__ import annotations
+
+import dataclasses
+import os
+import time
+
+from envdesign_jax.run import train_run
+from envdesign_jax.run.runner import TrainingDiverged
+from envdesign_jax.study.jobs import Job, folder_name, group_jobs, locate, read_folder
+from envdesign_jax.td3 import TD3Config
+
+MIN_MINUTES = 1.0      # a group is not started with less time than this left
+
+
+@dataclasses.dataclass
+class Settings:
+  """How the study trains: the TD3 config (total_steps = the budget), the seeds, the output
+  folder, segment length, checkpoints with or without the replay buffer, the deadline."""
+
+  config: TD3Config
+  seeds: tuple[int, ...]
+  out: str
+  segment_evals: int = 10
+  checkpoint_buffer: bool = True
+  deadline: float | None = None        # time.time() by which every call stops
+  log: object = print
+
+  def minutes_left(self) -> float | None:
+    return None if self.deadline is None else (self.deadline - time.time()) / 60.0
+
+
+def train_jobs(jobs: list[Job], s: Settings) -> dict:
+  """Trains the jobs no finished folder holds, one program per group; returns
+  {folder path: "finished" | "stopped" | "not started" | "diverged: ..."} for the groups
+  this call took up."""
+  log = s.log or (lambda *_: None)
+  todo = [j for j in dict.fromkeys(jobs)
+          if not ((f := locate(j, s.out, s.config, s.seeds)) and f.finished)]
+  status = {}
+  groups = group_jobs(todo)
+  for i, group in enumerate(groups):
+    j0 = group[0]
+    path = os.path.join(s.out, "runs", j0.robot, folder_name(group, s.config, s.seeds))
+    left = s.minutes_left()
+    if left is not None and left < MIN_MINUTES:
+      log(f"[study] {path}: not started ({left:.1f} min left of --max-minutes)")
+      status[path] = "not started"
+      continue
+    log(f"[study] program {i + 1}/{len(groups)}: {j0.robot} {os.path.basename(path)} "
+        f"({len(group)} condition(s) x {len(s.seeds)} seed(s))")
+    old = read_folder(path)
+    # a checkpoint without the replay buffer cannot resume exactly: such a run starts over
+    resume = old is None or old.record.get("checkpoint_buffer", True)
+    try:
+      res = train_run(j0.robot, j0.config(s.config), list(s.seeds), path,
+                      env_kwargs=dict(j0.static_env) or None,
+                      conditions=[dict(j.traced) for j in group],
+                      curriculum=dict(j0.curriculum) or None,
+                      representation=j0.representation, segment_evals=s.segment_evals,
+                      max_minutes=left, checkpoint=True,
+                      checkpoint_buffer=s.checkpoint_buffer, resume=bool(resume), log=log)
+      status[path] = "finished" if res.finished else "stopped"
+    except TrainingDiverged as e:
+      log(f"[study] {path}: {e}")
+      status[path] = f"diverged: {e}"
+  return status

@@ -1,0 +1,92 @@
+"""The study's numbers: findings (each condition against the reference, paired by seed), their
+sentences in STUDY.md, the table and the ISD generalisation table, against hand computations on
+hand-made curves."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from envdesign_jax.study import report
+from envdesign_jax.study.generalisation import generalisation_markdown, matching_vs_narrow
+
+STEPS = [0, 100, 200, 300, 400]
+
+
+def _curves(values: dict) -> pd.DataFrame:
+  """values: {(condition, seed): [test return at each of STEPS]}; one robot, all finished."""
+  rows = [{"robot": "hopper", "condition": c, "seed": s, "env_steps": t, "test_return": float(v),
+           "finished": True}
+          for (c, s), vs in values.items() for t, v in zip(STEPS, vs, strict=True)]
+  return pd.DataFrame(rows)
+
+
+def test_findings_are_the_paired_differences_by_hand():
+  # reference: seed s returns 10 s at every evaluation; "better": the reference + 5, 15, 25,
+  # 35, 45 at the five evaluations, the same gap for every seed
+  ref = {("base", s): [10.0 * s] * 5 for s in range(3)}
+  better = {("better", s): [10.0 * s + d for d in (5, 15, 25, 35, 45)] for s in range(3)}
+  df = _curves({**ref, **better})
+  (f,) = report.findings(df, "base", "sec")
+  final_gap = np.mean([25.0, 35.0, 45.0])                 # the last three evaluations' gaps
+  # AUC gap: trapezoid of (5, 15, 25, 35, 45) over 0..400 / 400 = 25
+  assert f["final"] == pytest.approx(final_gap) and f["auc"] == pytest.approx(25.0)
+  assert (f["final_lo"], f["final_hi"]) == pytest.approx((final_gap, final_gap))
+  assert f["n_seeds"] == 3 and f["env_steps"] == 400
+  line = report.finding_line(f)
+  assert "**better** vs base: ends higher (+35.0, 95% CI +35.0 to +35.0)" in line
+  assert "learns faster (+25.0" in line and "3 seeds, 400 env steps" in line
+
+
+def test_a_gap_within_the_noise_is_called_no_difference():
+  ref = {("base", s): [0.0] * 5 for s in range(4)}
+  other = {("other", s): [v] * 5 for s, v in enumerate([-2.0, 3.0, -1.0, 2.0])}
+  (f,) = report.findings(_curves({**ref, **other}), "base", "sec")
+  assert f["final"] == pytest.approx(0.5)                 # (-2 + 3 - 1 + 2) / 4
+  assert f["final_lo"] < 0 < f["final_hi"] and -2 <= f["final_lo"] and f["final_hi"] <= 3
+  assert "ends no differently (+0.5" in report.finding_line(f)
+
+
+def test_unfinished_runs_stay_out_of_table_and_findings():
+  df = _curves({("base", 0): [1, 2, 3, 4, 5], ("other", 0): [1, 1, 1, 1, 1]})
+  df.loc[df.condition == "other", "finished"] = False
+  assert report.findings(df, "base", "sec") == []
+  t = report.table(df)
+  assert list(t.condition) == ["base"] and t.final.iloc[0] == pytest.approx(4.0)
+  assert t.auc.iloc[0] == pytest.approx(3.0)               # trapezoid of 1..5 over 0..400 / 400
+  assert "| hopper | base | 1 | 4.0 [4.0, 4.0] | 3.0 [3.0, 3.0] |" in report.table_markdown(t)
+
+
+def test_study_md_is_made_of_the_sections_findings(tmp_path):
+  df = _curves({**{("base", s): [0.0] * 5 for s in range(2)},
+                **{("up", s): [10.0] * 5 for s in range(2)}})
+  fs = report.findings(df, "base", "isd")
+  (tmp_path / "isd").mkdir()
+  (tmp_path / "isd" / "findings.json").write_text(json.dumps({
+      "title": "Initial-state distribution", "seeds": [0, 1], "budget": 400, "commit": "abc",
+      "command": "cmd", "lines": [report.finding_line(f) for f in fs],
+      "missing": ["walker2d kappa=1: not started"]}))
+  report.write_study(str(tmp_path))
+  text = (tmp_path / "STUDY.md").read_text()
+  assert "## Initial-state distribution (`isd`)" in text and "2 seeds x 400 env steps" in text
+  assert "- hopper: **up** vs base: ends higher (+10.0, 95% CI +10.0 to +10.0)" in text
+  assert "- missing: walker2d kappa=1: not started" in text
+
+
+def test_generalisation_pairs_matching_and_narrow_policies_by_seed():
+  rows = []
+  for seed in (0, 1):
+    for train in (0.0, 0.5):
+      for test in (0.0, 0.5):
+        ret = 100 * train + 10 * test + seed          # a made-up but known return
+        rows.append({"robot": "hopper", "seed": seed, "train_value": train, "test_value": test,
+                     "test_return": ret})
+  df = pd.DataFrame(rows)
+  pairs = matching_vs_narrow(df)
+  at = pairs[pairs.test_value == 0.5]
+  assert list(at.matching) == [55.0, 56.0] and list(at.narrow) == [5.0, 6.0]
+  md = generalisation_markdown(df)
+  assert "| 0.5 | 55.5 [55.0, 56.0] | 5.5 [5.0, 6.0] | 50.0 [50.0, 50.0] |" in md
+  assert "| 0.5 | 50.5 | 55.5 |" in md                    # trained 0.5, tested 0 and 0.5
