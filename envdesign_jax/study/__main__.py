@@ -53,6 +53,8 @@ def build_parser() -> argparse.ArgumentParser:
   p.add_argument("--hidden", default=None, help="hidden layer sizes, comma separated")
   p.add_argument("--no-buffer-checkpoints", action="store_true",
                  help="checkpoints hold the networks only (small); a cut-off run restarts")
+  p.add_argument("--phase-period-fallback", type=float, default=None,
+                 help="phase period T (s) where the baseline's gait gives none (tiny runs)")
   p.add_argument("--report-only", action="store_true", help="rewrite the outputs, train nothing")
   return p
 
@@ -69,7 +71,8 @@ def settings_from_args(args, log=print) -> Settings:
   deadline = None if args.max_minutes is None else time.time() + 60.0 * args.max_minutes
   return Settings(config, tuple(range(n)), args.out,
                   segment_evals=args.segment_evals or preset.segment_evals,
-                  checkpoint_buffer=not args.no_buffer_checkpoints, deadline=deadline, log=log)
+                  checkpoint_buffer=not args.no_buffer_checkpoints, deadline=deadline, log=log,
+                  phase_period_fallback=args.phase_period_fallback)
 
 
 def main(argv=None) -> int:

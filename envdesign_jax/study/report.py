@@ -22,6 +22,7 @@ CURVE_COLUMNS = ("seed", "env_steps", "test_return", "test_return_std", "test_le
                  "train_return", "condition")
 LAST = 3            # final test return: the mean of the last LAST evaluations
 LEVEL = 0.95
+MIN_SEEDS = 3       # fewer seeds: a finding states the gap but no direction
 
 
 def commit() -> str:
@@ -100,23 +101,28 @@ def findings(curves: pd.DataFrame, reference: str, section: str) -> list[dict]:
 
 
 def finding_line(f: dict) -> str:
-  """One sentence: which ends higher and which learns faster, by how much, with the CI."""
+  """One sentence: which ends higher and which learns faster, by how much, with the CI (with
+  fewer than MIN_SEEDS seeds only the gaps: a bootstrap over 1-2 seeds says nothing)."""
+  head = f"{f['robot']}: **{f['condition']}** vs {f['reference']}: "
+  tail = f"; {f['n_seeds']} seeds, {f['env_steps']} env steps"
+  if f["n_seeds"] < MIN_SEEDS:
+    return (head + f"final test return {f['final']:+.1f}, area under the curve "
+            f"{f['auc']:+.1f} (too few seeds to tell a direction)" + tail)
+
   def say(m, up, down, same):
     d, lo, hi = f[m], f[m + "_lo"], f[m + "_hi"]
     word = up if lo > 0 else down if hi < 0 else same
     return f"{word} ({d:+.1f}, {LEVEL:.0%} CI {lo:+.1f} to {hi:+.1f})"
   end = say("final", "ends higher", "ends lower", "ends no differently")
   speed = say("auc", "learns faster", "learns slower", "learns no faster or slower")
-  return (f"{f['robot']}: **{f['condition']}** vs {f['reference']}: {end} in final test "
-          f"return, {speed} by the area under the curve; {f['n_seeds']} seeds, "
-          f"{f['env_steps']} env steps")
+  return head + f"{end} in final test return, {speed} by the area under the curve" + tail
 
 
 def figure(curves: pd.DataFrame, path: str, title: str):
   """One panel per robot: per condition the mean test return over seeds and its 95 % band."""
   ok = curves[np.isfinite(curves["test_return"])] if not curves.empty else curves
   robots = list(dict.fromkeys(ok["robot"])) if not ok.empty else []
-  fig = Figure(figsize=(4.6 * max(1, len(robots)), 3.8))
+  fig = Figure(figsize=(max(6.4, 4.6 * len(robots)), 4.0))
   axes = fig.subplots(1, max(1, len(robots)), squeeze=False)[0]
   band = stats.curve_band(ok, by=("robot", "condition"), level=LEVEL) if robots else None
   for ax, robot in zip(axes, robots):
@@ -129,7 +135,7 @@ def figure(curves: pd.DataFrame, path: str, title: str):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
   axes[0].set_ylabel(f"test return (mean, {LEVEL:.0%} CI over seeds)")
-  fig.suptitle(title)
+  fig.suptitle(title, fontsize=10)
   fig.tight_layout()
   fig.savefig(path, dpi=110)
 
@@ -153,11 +159,16 @@ def _readme(sec, status, s, command, stage_info, t_md, gen_md) -> str:
             for r in status]
   if stage_info:
     lines += ["", "## Stages", ""]
+    fallback = (f"T = {s.phase_period_fallback:g} s from --phase-period-fallback"
+                if s.phase_period_fallback else "none (not run)")
     for robot, info in stage_info.items():
       p = info.get("period")
-      per = (f"; gait period T = {p['period']:.4f} s (median over joints of "
-             f"{[round(x, 4) for x in p['per_joint']]}, a {p['steps']}-step episode)"
-             if p and p.get("period") else f"; no gait period ({p['reason']})" if p else "")
+      per = ""
+      if p and p.get("period"):
+        per = (f"; gait period T = {p['period']:.4f} s (median over joints of "
+               f"{[round(x, 4) for x in p['per_joint']]}, a {p['steps']}-step episode)")
+      elif p:
+        per = f"; no gait period ({p['reason']}): the phase condition used {fallback}"
       lines.append(f"- {robot}: baseline controller = seed {info['seed']} of "
                    f"`{info['folder']}` (highest final test return){per}")
   lines += ["", "## Table", "", f"Final test return = mean of the last {LAST} evaluations "

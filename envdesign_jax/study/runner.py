@@ -93,11 +93,12 @@ def _resolve(entries, sections, s: Settings):
       continue
     opts = dict(e.cond.options)
     if need_period:
-      period = info["period"]
-      if period["period"] is None:
-        e.note = f"no gait period found in the baseline's episode ({period['reason']})"
+      period = info["period"]["period"] or s.phase_period_fallback
+      if period is None:
+        e.note = (f"no gait period found in the baseline's episode "
+                  f"({info['period']['reason']}); --phase-period-fallback gives one")
         continue
-      opts = {k: (period["period"] if v == PERIOD else v) for k, v in opts.items()}
+      opts = {k: (float(period) if v == PERIOD else v) for k, v in opts.items()}
     rep = e.cond.representation
     if rep == BASELINE:
       seed = info["seed"]

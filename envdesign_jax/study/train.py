@@ -17,7 +17,8 @@ MIN_MINUTES = 1.0      # a group is not started with less time than this left
 @dataclasses.dataclass
 class Settings:
   """How the study trains: the TD3 config (total_steps = the budget), the seeds, the output
-  folder, segment length, checkpoints with or without the replay buffer, the deadline."""
+  folder, segment length, checkpoints with or without the replay buffer, the deadline, the
+  phase period to use where the baseline's gait gives none (a policy that falls at once)."""
 
   config: TD3Config
   seeds: tuple[int, ...]
@@ -25,6 +26,7 @@ class Settings:
   segment_evals: int = 10
   checkpoint_buffer: bool = True
   deadline: float | None = None        # time.time() by which every call stops
+  phase_period_fallback: float | None = None   # T (s) where no gait period can be estimated
   log: object = print
 
   def minutes_left(self) -> float | None:

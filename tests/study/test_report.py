@@ -60,17 +60,17 @@ def test_unfinished_runs_stay_out_of_table_and_findings():
 
 
 def test_study_md_is_made_of_the_sections_findings(tmp_path):
-  df = _curves({**{("base", s): [0.0] * 5 for s in range(2)},
-                **{("up", s): [10.0] * 5 for s in range(2)}})
+  df = _curves({**{("base", s): [0.0] * 5 for s in range(3)},
+                **{("up", s): [10.0] * 5 for s in range(3)}})
   fs = report.findings(df, "base", "isd")
   (tmp_path / "isd").mkdir()
   (tmp_path / "isd" / "findings.json").write_text(json.dumps({
-      "title": "Initial-state distribution", "seeds": [0, 1], "budget": 400, "commit": "abc",
+      "title": "Initial-state distribution", "seeds": [0, 1, 2], "budget": 400, "commit": "abc",
       "command": "cmd", "lines": [report.finding_line(f) for f in fs],
       "missing": ["walker2d kappa=1: not started"]}))
   report.write_study(str(tmp_path))
   text = (tmp_path / "STUDY.md").read_text()
-  assert "## Initial-state distribution (`isd`)" in text and "2 seeds x 400 env steps" in text
+  assert "## Initial-state distribution (`isd`)" in text and "3 seeds x 400 env steps" in text
   assert "- hopper: **up** vs base: ends higher (+10.0, 95% CI +10.0 to +10.0)" in text
   assert "- missing: walker2d kappa=1: not started" in text
 
@@ -90,3 +90,12 @@ def test_generalisation_pairs_matching_and_narrow_policies_by_seed():
   md = generalisation_markdown(df)
   assert "| 0.5 | 55.5 [55.0, 56.0] | 5.5 [5.0, 6.0] | 50.0 [50.0, 50.0] |" in md
   assert "| 0.5 | 50.5 | 55.5 |" in md                    # trained 0.5, tested 0 and 0.5
+
+
+def test_two_seeds_give_a_gap_but_no_direction():
+  df = _curves({**{("base", s): [0.0] * 5 for s in range(2)},
+                **{("up", s): [10.0 + s] * 5 for s in range(2)}})
+  (f,) = report.findings(df, "base", "sec")
+  line = report.finding_line(f)
+  assert f["final"] == pytest.approx(10.5)
+  assert "final test return +10.5, area under the curve +10.5 (too few seeds" in line

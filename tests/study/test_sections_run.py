@@ -1,0 +1,111 @@
+"""Every section end to end on the CPU at a tiny budget on Hopper: training, figure, table,
+findings, README, STUDY.md; a rerun trains nothing; a cut-off section says what is missing.
+The termination section runs in CI (one program); the others are marked slow (several programs
+of minutes of compile each on two cores)."""
+from __future__ import annotations
+
+import json
+import os
+import time
+
+import pandas as pd
+import pytest
+
+from envdesign_jax.study import SECTIONS, Settings, run_sections
+from envdesign_jax.study import train as study_train
+from envdesign_jax.td3 import TD3Config
+
+TINY = TD3Config(total_steps=400, start_steps=200, eval_every=200, eval_episodes=2,
+                 hidden_sizes=(16, 16))
+SEEDS = (0, 1)
+N_EVALS = 3
+
+
+def _settings(out, **kw) -> Settings:
+  return Settings(TINY, SEEDS, str(out), segment_evals=1, log=None, **kw)
+
+
+def _check_outputs(out, name, n_conditions, robot="hopper"):
+  d = os.path.join(out, name)
+  curves = pd.read_csv(os.path.join(d, "curves.csv"))
+  assert len(curves) == n_conditions * len(SEEDS) * N_EVALS
+  assert set(curves.robot) == {robot} and curves.finished.all()
+  table = pd.read_csv(os.path.join(d, "table.csv"))
+  assert len(table) == n_conditions and (table.n_seeds == len(SEEDS)).all()
+  assert os.path.getsize(os.path.join(d, "figure.png")) > 1000
+  readme = open(os.path.join(d, "README.md")).read()
+  assert "Every condition finished." in readme and "seeds: [0, 1]" in readme
+  assert "budget: 400 env steps" in readme and "cpu:" in readme and "commit: " in readme
+  fj = json.load(open(os.path.join(d, "findings.json")))
+  assert len(fj["findings"]) == n_conditions - 1 and fj["missing"] == []
+  study = open(os.path.join(out, "STUDY.md")).read()
+  assert all(line in study for line in fj["lines"])
+  return curves, fj
+
+
+@pytest.fixture(scope="module")
+def termination(tmp_path_factory):
+  out = tmp_path_factory.mktemp("study")
+  run_sections([SECTIONS["termination"]], ["hopper"], _settings(out), "cmd termination")
+  return out
+
+
+def test_termination_end_to_end(termination):
+  curves, fj = _check_outputs(str(termination), "termination", 2)
+  assert set(curves.condition) == {"time limit terminal", "infinite bootstrap"}
+  (f,) = fj["findings"]
+  assert f["condition"] == "infinite bootstrap" and f["reference"] == "time limit terminal"
+  # both conditions are one program: one run folder holds them
+  assert curves.run_folder.nunique() == 1
+  assert "command: `cmd termination`" in open(termination / "termination" / "README.md").read()
+
+
+def test_rerunning_trains_nothing(termination, monkeypatch):
+  timing = next((termination / "runs" / "hopper").glob("*/timing.json"))
+  before = (timing.stat().st_mtime, (termination / "termination" / "curves.csv").read_text())
+
+  def refuse(*a, **k):
+    raise AssertionError("train_run called on a finished study")
+  monkeypatch.setattr(study_train, "train_run", refuse)
+  run_sections([SECTIONS["termination"]], ["hopper"], _settings(termination), "cmd again")
+  assert (timing.stat().st_mtime, (termination / "termination" / "curves.csv").read_text()) \
+      == before
+
+
+def test_a_cut_off_section_lists_what_is_missing(tmp_path, monkeypatch):
+  """No time left: nothing starts; the README and STUDY.md say what is missing."""
+  monkeypatch.setattr(study_train, "train_run", lambda *a, **k: pytest.fail("trained"))
+  run_sections([SECTIONS["termination"]], ["hopper"], _settings(tmp_path, deadline=time.time()),
+               "cmd cut")
+  readme = (tmp_path / "termination" / "README.md").read_text()
+  assert "2 of 2 condition(s) not finished" in readme
+  assert "| hopper | infinite bootstrap | not started |" in readme
+  study = (tmp_path / "STUDY.md").read_text()
+  assert "- no finished comparison yet" in study
+  assert "- missing: hopper time limit terminal: not started" in study
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["isd", "representation", "control_frequency", "action_space",
+                                  "survival_bonus", "torque_limits"])
+def test_section_end_to_end(name, tmp_path):
+  sec = SECTIONS[name]
+  # a tiny run's policy falls within a few steps, too soon for a gait period: the phase
+  # condition then takes the fallback period (the README says so)
+  run_sections([sec], ["hopper"], _settings(tmp_path, phase_period_fallback=0.5), f"cmd {name}")
+  n = len(sec.conditions("hopper", TINY.total_steps))
+  curves, _ = _check_outputs(str(tmp_path), name, n)
+  if name == "isd":
+    gen = pd.read_csv(tmp_path / "isd" / "generalisation.csv")
+    assert len(gen) == 8 * 8 * len(SEEDS) and gen.test_return.notna().all()
+    assert "| 0.5 |" in (tmp_path / "isd" / "generalisation.md").read_text()
+  if name == "representation":
+    info = json.load(open(tmp_path / "representation" / "stages.json"))["hopper"]
+    assert info["seed"] in SEEDS and "period" in info["period"]
+    assert info["representation"].endswith(f":{info['seed']}")
+    readme = (tmp_path / "representation" / "README.md").read_text()
+    assert "baseline controller = seed" in readme
+  if name == "control_frequency":
+    assert curves.run_folder.nunique() == 4
+    ar3 = curves[curves.condition == "AR=3"].env_steps.max()
+    assert ar3 == 2 * 198                        # eval_every 200 -> 198, a multiple of 3 * 2
