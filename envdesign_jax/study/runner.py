@@ -71,8 +71,13 @@ def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: 
     seed = stages.best_seed(ref.job, folder)
     info = {"folder": os.path.basename(folder.path), "seed": seed,
             "representation": stages.representation_spec(ref.job, folder, seed)}
-    if need_period:
-      info["period"] = stages.gait_period(ref.job, folder, seed)
+    try:
+      if need_period:
+        info["period"] = stages.gait_period(ref.job, folder, seed)
+      else:
+        resolve_representation(info["representation"])       # names a missing checkpoint
+    except ValueError as e:       # e.g. a folder unpacked without its checkpoints
+      return {"waiting": f"the baseline's policies cannot be read ({e})"}
     cache[robot] = info
     _write_json(_stage_file(s, sec.name), cache)
   info["path"] = folder.path
@@ -128,7 +133,11 @@ def _generalisation(sec: Section, entries, s: Settings) -> pd.DataFrame | None:
       if len(have) == want:
         frames.append(have)
         continue
-      df = stages.cross_test(f, [e.job for e in es], "kappa", values, s.config.eval_episodes)
+      try:
+        df = stages.cross_test(f, [e.job for e in es], "kappa", values, s.config.eval_episodes)
+      except ValueError as e:         # e.g. a folder unpacked without its checkpoints
+        s.log and s.log(f"[study] generalisation of {f.path} skipped: {e}")
+        continue
       names = {condition_label(dict(e.job.traced)): e.cond.name for e in es}
       frames.append(df.assign(robot=robot, condition=df.condition.map(names),
                               train_value=df.condition.map(

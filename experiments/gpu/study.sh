@@ -9,6 +9,8 @@
 #   SEEDS    seeds per condition (5)        BUDGET   env steps per run (300000)
 #   MAX_MIN  minutes of training per process (20)     SEG  evaluations per curve write (2)
 #   EXTRA    more flags for `python -m envdesign_jax.study` (e.g. "--eval-episodes 5")
+#   RESTART=1   start a new PLAN on a machine where one has run (same work folder: what
+#               finished is kept, only what is missing trains)
 #   NO_SETUP=1  skip the device set-up (a CPU check: W=/tmp/..., OUT=/tmp/..., PY=python)
 #
 # Processes share nothing: each robot's sections are in ONE process, so a run that several
@@ -19,6 +21,7 @@ PY=${PY:-python3}
 export PLAN=${PLAN:-"hopper=isd,termination,torque_limits,control_frequency,action_space,representation walker2d=isd,survival_bonus"}
 export SEEDS=${SEEDS:-5} BUDGET=${BUDGET:-300000} MAX_MIN=${MAX_MIN:-20} SEG=${SEG:-2} EXTRA=${EXTRA:-} PY
 S=$W/study; mkdir -p $S $W/logs
+if [ -n "$RESTART" ] && [ -f $W/study.done ]; then rm -f $W/study.started $W/study.done; fi
 if [ ! -f $W/study.started ]; then
   date -u > $W/study.started
   (setsid nohup bash experiments/gpu/study_launch.sh "$S" > $W/logs/study_launch.log 2>&1 < /dev/null &)
