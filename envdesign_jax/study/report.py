@@ -140,11 +140,23 @@ def figure(curves: pd.DataFrame, path: str, title: str):
   fig.savefig(path, dpi=110)
 
 
-def _readme(sec, status, s, command, stage_info, t_md, gen_md) -> str:
+def _commands(d: str, command: str, trained: bool) -> list[str]:
+  """The commands that trained this section's runs so far (findings.json keeps them), this one
+  added when it trained; a --report-only call adds nothing."""
+  old = []
+  if os.path.isfile(os.path.join(d, "findings.json")):
+    with open(os.path.join(d, "findings.json")) as f:
+      old = json.load(f).get("commands", [])
+  return list(dict.fromkeys(old + ([command] if trained else [])))
+
+
+def _readme(sec, status, s, commands, stage_info, t_md, gen_md) -> str:
   devices = ", ".join(f"{d.platform}:{d.device_kind}" for d in jax.devices())
   missing = [r for r in status if r["status"] != "finished"]
   lines = [f"# {sec.title} (`{sec.name}`)", "", sec.about + ".", "",
-           f"- command: `{command}`", f"- commit: {commit()}",
+           *[f"- command: `{c}`" for c in commands[-1:]],
+           *[f"- earlier command: `{c}`" for c in commands[:-1]],
+           f"- commit: {commit()}",
            f"- device(s): {devices} (jax {jax.__version__})",
            f"- seeds: {list(s.seeds)} (the same in every condition)",
            f"- budget: {s.config.total_steps} env steps per run; TD3 settings "
@@ -185,7 +197,10 @@ def _readme(sec, status, s, command, stage_info, t_md, gen_md) -> str:
 
 
 def write_section(sec, curves: pd.DataFrame, status: list[dict], s, command: str,
-                  stage_info: dict | None = None, generalisation: pd.DataFrame | None = None):
+                  stage_info: dict | None = None, generalisation: pd.DataFrame | None = None,
+                  trained: bool = True):
+  """Writes the section's outputs (module docstring); ``command``: this call's command line,
+  ``trained``: whether it trained (a --report-only call keeps the earlier commands' record)."""
   d = os.path.join(s.out, sec.name)
   os.makedirs(d, exist_ok=True)
   curves.to_csv(os.path.join(d, "curves.csv"), index=False)
@@ -201,14 +216,16 @@ def write_section(sec, curves: pd.DataFrame, status: list[dict], s, command: str
     with open(os.path.join(d, "generalisation.md"), "w") as f:
       f.write(gen_md)
   fs = findings(curves, sec.reference, sec.name)
+  commands = _commands(d, command, trained) or [command]
   with open(os.path.join(d, "findings.json"), "w") as f:
     json.dump({"section": sec.name, "title": sec.title, "budget": s.config.total_steps,
-               "seeds": list(s.seeds), "commit": commit(), "command": command,
+               "seeds": list(s.seeds), "commit": commit(), "command": commands[-1],
+               "commands": commands,
                "findings": fs, "lines": [finding_line(x) for x in fs],
                "missing": [f"{r['robot']} {r['condition']}: {r['status']}" for r in status
                            if r["status"] != "finished"]}, f, indent=2)
   with open(os.path.join(d, "README.md"), "w") as f:
-    f.write(_readme(sec, status, s, command, stage_info, t_md, gen_md))
+    f.write(_readme(sec, status, s, commands, stage_info, t_md, gen_md))
 
 
 def write_study(out: str):

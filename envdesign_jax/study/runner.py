@@ -189,7 +189,8 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
     gen = _generalisation(sec, entries, s) if sec.generalisation else None
     curves, status = collect(sec.name, entries, s)
     info = _read_json(_stage_file(s, sec.name))
-    report.write_section(sec, curves, status, s, command, stage_info=info, generalisation=gen)
+    report.write_section(sec, curves, status, s, command, stage_info=info, generalisation=gen,
+                         trained=train)
     out[sec.name] = (curves, status)
   report.write_study(s.out)
   return out

@@ -57,7 +57,7 @@ def test_termination_end_to_end(termination):
   assert f["condition"] == "infinite bootstrap" and f["reference"] == "time limit terminal"
   # both conditions are one program: one run folder holds them
   assert curves.run_folder.nunique() == 1
-  assert "command: `cmd termination`" in open(termination / "termination" / "README.md").read()
+  assert "- command: `cmd termination`" in (termination / "termination" / "README.md").read_text()
 
 
 def test_rerunning_trains_nothing(termination, monkeypatch):
@@ -70,6 +70,12 @@ def test_rerunning_trains_nothing(termination, monkeypatch):
   run_sections([SECTIONS["termination"]], ["hopper"], _settings(termination), "cmd again")
   assert (timing.stat().st_mtime, (termination / "termination" / "curves.csv").read_text()) \
       == before
+  # a --report-only call rewrites the outputs and keeps the commands that trained
+  run_sections([SECTIONS["termination"]], ["hopper"], _settings(termination), "cmd report",
+               train=False)
+  readme = (termination / "termination" / "README.md").read_text()
+  assert "- command: `cmd again`" in readme and "- earlier command: `cmd termination`" in readme
+  assert "cmd report" not in readme
 
 
 def test_a_cut_off_section_lists_what_is_missing(tmp_path, monkeypatch):
