@@ -53,3 +53,25 @@ def generalisation_markdown(df: pd.DataFrame) -> str:
                                              for v in tests) + " |")
     out.append("")
   return "\n".join(out) + "\n"
+
+
+def generalisation_lines(df: pd.DataFrame, min_seeds: int = 3) -> list[str]:
+  """One STUDY.md line per robot and test kappa > 0: the matching policy against the kappa = 0
+  policy on that kappa's initial states (per-seed difference, its bootstrap CI)."""
+  if df is None or df.empty:
+    return []
+  lines = []
+  pairs = matching_vs_narrow(df)
+  for (robot, v), g in pairs.groupby(["robot", "test_value"], sort=False):
+    if v == 0:
+      continue
+    d = (g.matching - g.narrow).to_numpy()
+    m, lo, hi = stats.bootstrap_ci(d, level=LEVEL)
+    if len(d) < min_seeds:
+      word = "too few seeds to tell a direction"
+    else:
+      word = ("the matching policy scores higher" if lo > 0 else
+              "the narrow (kappa = 0) policy scores higher" if hi < 0 else "no clear difference")
+    lines.append(f"{robot}: tested at kappa = {v:g}, trained at it vs trained at kappa = 0: "
+                 f"{word} ({m:+.1f}, {LEVEL:.0%} CI {lo:+.1f} to {hi:+.1f}); {len(d)} seeds")
+  return lines

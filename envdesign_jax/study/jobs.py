@@ -169,10 +169,26 @@ class Folder:
     return [json.loads(json.dumps(c)) for c in self.record["conditions"]].index(dict(job.traced))
 
 
+_READ: dict = {}
+
+
+def _mtime(path: str) -> float | None:
+  return os.path.getmtime(path) if os.path.exists(path) else None
+
+
 def read_folder(path: str) -> Folder | None:
+  """The Folder at ``path`` (None without a config.json); re-read only when its config.json or
+  curves.csv changed (every job of a call looks through every folder)."""
   cfg = os.path.join(path, "config.json")
   if not os.path.isfile(cfg):
     return None
+  key = (_mtime(cfg), _mtime(os.path.join(path, "curves.csv")))
+  if path not in _READ or _READ[path][0] != key:
+    _READ[path] = (key, _read_folder(path, cfg))
+  return _READ[path][1]
+
+
+def _read_folder(path: str, cfg: str) -> Folder:
   with open(cfg) as f:
     record = json.load(f)
   td3 = record["td3"]

@@ -16,7 +16,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from envdesign_jax import stats
-from envdesign_jax.study.generalisation import generalisation_markdown
+from envdesign_jax.study.generalisation import generalisation_lines, generalisation_markdown
 
 CURVE_COLUMNS = ("seed", "env_steps", "test_return", "test_return_std", "test_length",
                  "train_return", "condition")
@@ -221,7 +221,8 @@ def write_section(sec, curves: pd.DataFrame, status: list[dict], s, command: str
     json.dump({"section": sec.name, "title": sec.title, "budget": s.config.total_steps,
                "seeds": list(s.seeds), "commit": commit(), "command": commands[-1],
                "commands": commands,
-               "findings": fs, "lines": [finding_line(x) for x in fs],
+               "findings": fs, "lines": [finding_line(x) for x in fs] +
+               [f"{x} (generalisation)" for x in generalisation_lines(generalisation)],
                "missing": [f"{r['robot']} {r['condition']}: {r['status']}" for r in status
                            if r["status"] != "finished"]}, f, indent=2)
   with open(os.path.join(d, "README.md"), "w") as f:

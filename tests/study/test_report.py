@@ -10,7 +10,11 @@ import pandas as pd
 import pytest
 
 from envdesign_jax.study import report
-from envdesign_jax.study.generalisation import generalisation_markdown, matching_vs_narrow
+from envdesign_jax.study.generalisation import (
+  generalisation_lines,
+  generalisation_markdown,
+  matching_vs_narrow,
+)
 
 STEPS = [0, 100, 200, 300, 400]
 
@@ -90,6 +94,9 @@ def test_generalisation_pairs_matching_and_narrow_policies_by_seed():
   md = generalisation_markdown(df)
   assert "| 0.5 | 55.5 [55.0, 56.0] | 5.5 [5.0, 6.0] | 50.0 [50.0, 50.0] |" in md
   assert "| 0.5 | 50.5 | 55.5 |" in md                    # trained 0.5, tested 0 and 0.5
+  (line,) = generalisation_lines(df, min_seeds=2)
+  assert line == ("hopper: tested at kappa = 0.5, trained at it vs trained at kappa = 0: the "
+                  "matching policy scores higher (+50.0, 95% CI +50.0 to +50.0); 2 seeds")
 
 
 def test_two_seeds_give_a_gap_but_no_direction():
