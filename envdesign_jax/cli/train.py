@@ -11,8 +11,11 @@ Without ``--full`` / ``--small`` the size follows the machine: on a GPU the stud
 settings (10 seeds, 1M env steps, 25k random start steps, 10 test episodes every 5000 steps,
 256-256 networks); on a CPU a small run that finishes within minutes (2 seeds, 20k env steps,
 2k random start steps, 5 test episodes every 2000 steps, 64-64 networks). Any option given on
-the command line overrides the preset. The run folder gets config.json, curves.csv, curves.png,
+the command line overrides the preset. The run folder gets config.json, curves.csv (episodes.csv:
+every test episode), curves.png (a 95 % bootstrap band over seeds), summary.md/.csv (final return,
+AUC, IQM with 95 % intervals), policy/ (the trained actors, envdesign_jax.policy.load_policy),
 timing.json and orbax checkpoints; running the same command again resumes from the last one.
+``--log tensorboard`` adds RUN_DIR/tb, one TensorBoard series per (condition, seed).
 
 The seeds are split over every device JAX sees (jax.sharding: a Mesh over the devices, the seed
 axis partitioned, one shard_map'ed program); the first progress line says how. A seed's result
@@ -32,6 +35,7 @@ from envdesign_jax.cli.options import parse_conditions, parse_pairs
 from envdesign_jax.factors import EnvConfig, EnvParams
 from envdesign_jax.run import curriculum_specs, train_run
 from envdesign_jax.run.programs import env_label
+from envdesign_jax.run.progress import TensorBoardProgress
 from envdesign_jax.td3 import PRESETS, TD3Config
 from envdesign_jax.td3.config import FIELDS
 
@@ -117,6 +121,10 @@ def build_parser() -> argparse.ArgumentParser:
                  help="stop at the last segment boundary that keeps this call within this many "
                       "minutes of wall time, compile included (for a lent machine; resume "
                       "later by rerunning)")
+  g.add_argument("--log", choices=("none", "tensorboard"), default="none",
+                 help="live logs besides the terminal: 'tensorboard' writes RUN_DIR/tb/<condition>/"
+                      "seed<seed> event files, one series per (condition, seed) (view with "
+                      "tensorboard --logdir RUN_DIR/tb; needs the 'logs' extra)")
   g.add_argument("--no-resume", action="store_true",
                  help="start over even if the run folder holds a checkpoint of this run")
   g.add_argument("--no-checkpoint", action="store_true", help="write no checkpoints")
@@ -256,7 +264,10 @@ def main(argv=None, env=None) -> int:
         f"condition(s), {config.total_steps} env steps, preset '{preset_name}' on "
         f"{dev.platform}:{dev.device_kind} -> {run_dir}", flush=True)
   segment_evals = a.segment_evals if a.segment_evals is not None else preset.segment_evals
+  tb = None
   try:
+    if a.log == "tensorboard" and jax.process_index() == 0:
+      tb = TensorBoardProgress(os.path.join(run_dir, "tb"), conditions, seeds)
     result = train_run(
         a.robot if env is None else env, config, seeds, run_dir, env_kwargs=env_kwargs,
         eval_kwargs=eval_kwargs, conditions=conditions or None, segment_evals=segment_evals,
@@ -264,7 +275,7 @@ def main(argv=None, env=None) -> int:
         checkpoint=not a.no_checkpoint,
         checkpoint_buffer=not a.no_checkpoint_buffer,
         log=lambda s: print(s, flush=True), record_extra={"preset": preset_name},
-        curriculum=curriculum or None, representation=a.representation)
+        curriculum=curriculum or None, representation=a.representation, progress_fn=tb)
   except ValueError as e:
     print(f"error: {e}", file=sys.stderr)
     return 2
@@ -276,6 +287,9 @@ def main(argv=None, env=None) -> int:
     print(f"interrupted: {run_dir} keeps its last checkpoint; rerun the same command to resume",
           file=sys.stderr)
     return 130
+  finally:
+    if tb is not None:
+      tb.close()
   df = result.curves
   last = df[df.env_steps == df.env_steps.max()]
   for cond, g in last.groupby("condition", sort=False):
@@ -284,7 +298,8 @@ def main(argv=None, env=None) -> int:
           f"{np.mean(r):.1f} +- {np.std(r):.1f} over {len(r)} seeds")
   state = "finished" if result.finished else f"stopped at period {result.periods_done}"
   print(f"{state}; curves: {os.path.join(run_dir, 'curves.csv')}, plot: "
-        f"{os.path.join(run_dir, 'curves.png')}")
+        f"{os.path.join(run_dir, 'curves.png')}, table: {os.path.join(run_dir, 'summary.md')}, "
+        f"policy: {os.path.join(run_dir, 'policy')}")
   return 0
 
 

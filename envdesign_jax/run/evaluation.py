@@ -3,36 +3,61 @@
 from __future__ import annotations
 
 import functools
+import os
 
 import jax
 import numpy as np
 import pandas as pd
 
+from envdesign_jax import policy as policy_lib
 from envdesign_jax.run.conditions import condition_label, condition_params
-from envdesign_jax.run.programs import load_policies
-from envdesign_jax.td3 import run_episodes
+from envdesign_jax.run.programs import load_policies, make_env
+from envdesign_jax.td3 import TD3Config, run_episodes
+
+
+def _policies(run_dir: str, step: int | None, env, factors: dict):
+  """(env, nets, actor [C, S, ...], eval params [C], eval_max_steps, record): the exported
+  policy (run_dir/policy, envdesign_jax.policy) when there is one and ``step`` is None, else
+  the checkpoint (run.programs.load_policies). ``factors`` override every condition's test-env
+  factors."""
+  if step is None and os.path.isdir(os.path.join(run_dir, policy_lib.POLICY_DIR)):
+    nets, actor, info = policy_lib.load_policies(run_dir)
+    env = env if env is not None else make_env(info["robot"], info["env_kwargs"])
+    values = [{**c["eval_factors"], **factors} for c in info["conditions"]]   # all test factors
+    _, eval_params, _ = condition_params(env, TD3Config.from_dict(info["run_config"]["td3"]),
+                                         None, values)
+    return env, nets, actor, eval_params, info["eval_max_steps"], info["run_config"]
+  td3, agent, record = load_policies(run_dir, step, env)
+  _, eval_params, _ = condition_params(td3.env, td3.config,
+                                       {**record["eval_kwargs"], **factors}, record["conditions"])
+  return td3.env, td3.nets, agent.actor, eval_params, td3.eval_max_steps, record
 
 
 def evaluate_run(run_dir: str, n_episodes: int = 10, seed: int = 12345, step: int | None = None,
-                 env=None, **factors):
-  """Tests a run's checkpointed policies on its eval condition with ``factors`` overridden
-  (traced env factors). ``env``: the Env object the run trained on when it was not a robot
-  name. Returns a DataFrame: condition, seed, test_return, test_return_std, test_length."""
-  td3, agent, record = load_policies(run_dir, step, env)
+                 env=None, per_episode: bool = False, **factors):
+  """Tests a run's trained policies (its exported policy, or with ``step`` that checkpoint) on
+  its eval condition with ``factors`` overridden (traced env factors). ``env``: the Env object
+  the run trained on when it was not a robot name. Returns a
+  DataFrame: condition, seed, test_return, test_return_std, test_length; with ``per_episode``
+  one row per test episode instead: condition, seed, episode, return, length."""
+  env, nets, actor, eval_params, max_steps, record = _policies(run_dir, step, env, factors)
   conditions = record["conditions"]
-  _, eval_params, _ = condition_params(td3.env, td3.config,
-                                       {**record["eval_kwargs"], **factors}, conditions)
 
   def one(actor, params, key):
-    return run_episodes(td3.env, params, functools.partial(td3.nets.actor, actor), key,
-                        n_episodes, td3.eval_max_steps)
+    return run_episodes(env, params, functools.partial(nets.actor, actor), key, n_episodes,
+                        max_steps)
 
   key = jax.random.PRNGKey(seed)
   f = jax.jit(jax.vmap(jax.vmap(one, in_axes=(0, None, None)), in_axes=(0, 0, None)))
-  ret, length = jax.device_get(f(agent.actor, eval_params, key))
+  ret, length = jax.device_get(f(actor, eval_params, key))
   rows = []
   for i, c in enumerate(conditions):
     for j, s in enumerate(record["seeds"]):
+      if per_episode:
+        rows += [{"condition": condition_label(c), **c, **factors, "seed": s, "episode": m,
+                  "return": float(ret[i, j, m]), "length": int(length[i, j, m])}
+                 for m in range(n_episodes)]
+        continue
       rows.append({"condition": condition_label(c), **c, **factors, "seed": s,
                    "test_return": float(np.mean(ret[i, j])),
                    "test_return_std": float(np.std(ret[i, j])),

@@ -5,7 +5,10 @@ jitted call per evaluation period, and after every segment of ``segment_evals`` 
 
     <run_dir>/config.json      what was run (TD3 config, env options, seeds, conditions)
     <run_dir>/curves.csv       tidy: one row per condition, seed and evaluation
-    <run_dir>/curves.png       test return, mean +- std over seeds, one line per condition
+    <run_dir>/episodes.csv     every test episode's return and length
+    <run_dir>/curves.png       test return, mean over seeds with a 95 % bootstrap band, one line
+                               per condition (run.curves)
+    <run_dir>/summary.csv/.md  final return, AUC and IQM with 95 % intervals (run.summary)
     <run_dir>/checkpoints/<n>  orbax (run.checkpoint): "agent", "rest" (off with
                                checkpoint_buffer=False), "meta" (JSON: evaluation periods done,
                                the metrics so far)
@@ -27,14 +30,15 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 import numpy as np
-import pandas as pd
 from jax.experimental import multihost_utils
 
 from envdesign_jax.run.checkpoint import manager, restore_latest, save_checkpoint
 from envdesign_jax.run.conditions import condition_params
-from envdesign_jax.run.curves import metrics_to_rows, write_curves
+from envdesign_jax.run.curves import curves_frame, metrics_to_rows, write_curves
+from envdesign_jax.run.export import export_policy
 from envdesign_jax.run.folder import RunFolderLock, check_identity
 from envdesign_jax.run.programs import curriculum_specs, env_label, get_program
+from envdesign_jax.run.progress import eta_seconds, format_eta, report
 from envdesign_jax.run.representation import resolve_representation
 from envdesign_jax.run.sharding import BatchedProgram, fetch
 from envdesign_jax.td3 import TD3Config
@@ -70,6 +74,7 @@ class _Run:
   n_pad: int
   run_dir: str
   log: Callable[[str], Any]
+  progress_fn: Callable[[int, dict], Any] | None = None
 
   @property
   def td3(self):
@@ -85,7 +90,7 @@ class _Run:
 
   def write_curves(self, rows):
     return write_curves(self.run_dir, rows,
-                        f"{self.robot}: TD3 test return, mean \u00b1 std over seeds")
+                        f"{self.robot}: TD3 test return, mean over seeds, 95 % bootstrap band")
 
   def period(self, state, period: int):
     return self.prog.period(state, period, self.train_params, self.eval_params,
@@ -169,6 +174,7 @@ def _check_finite(run: _Run, state, stacked: dict, done: int):
   if ok.all():
     return
   stacked["test_return"] = np.where(ok[None], stacked["test_return"], np.nan)
+  stacked["episode_returns"] = np.where(ok[None, ..., None], stacked["episode_returns"], np.nan)
   bad = [f"{run.conditions[i] or 'default'} seed {run.seeds[j]}" for i, j in zip(*np.nonzero(~ok))]
   return (f"training diverged: non-finite network weights by env step "
           f"{done * run.config.eval_every} in {len(bad)} run(s) ({'; '.join(bad[:4])}); stopped "
@@ -181,17 +187,18 @@ def _start(run: _Run):
   state = run.prog.init(run.keys, run.train_params)
   state, m0 = run.period(state, -1)
   m0 = jax.tree.map(lambda x: np.asarray(x)[None], run.real(fetch(m0)))
+  report(run.progress_fn, m0)
   return state, 0, run.rows(m0)
 
 
-def _log_segment(run: _Run, done: int, stacked: dict, n_periods: int, dt: float):
+def _log_segment(run: _Run, done: int, stacked: dict, n_periods: int, dt: float, eta: float):
   steps = n_periods * run.td3.period_steps
   n_cond, n_seed = len(run.conditions), len(run.seeds)
   last = stacked["test_return"][-1]
   run.log(f"[{run.robot}] env steps {done * run.config.eval_every:>9d}/"
           f"{run.config.total_steps} | {steps * n_seed * n_cond / dt:9.0f} agent steps/s over "
           f"{n_cond}x{n_seed} runs ({1e6 * dt / steps:7.0f} us per training step) | test return "
-          f"{np.mean(last):9.1f} +- {np.std(last):7.1f} | {dt:6.1f} s")
+          f"{np.mean(last):9.1f} +- {np.std(last):7.1f} | {dt:6.1f} s | ETA {format_eta(eta)}")
 
 
 def _train_periods(run: _Run, state, done: int, rows: list, segment_evals: int,
@@ -202,7 +209,7 @@ def _train_periods(run: _Run, state, done: int, rows: list, segment_evals: int,
   segment fetches its metrics, logs, writes the curves and checkpoints. Returns (state, done,
   rows, periods run)."""
   n_total = run.td3.n_periods
-  seg_t0 = time.time()
+  seg_t0 = t0 = time.time()
   pending, seg_periods, ran, seg_dt = [], 0, 0, 0.0
   while done < n_total and (max_periods is None or ran < max_periods):
     if deadline is not None and seg_periods == 0 and time.time() + seg_dt > deadline:
@@ -219,7 +226,9 @@ def _train_periods(run: _Run, state, done: int, rows: list, segment_evals: int,
     stacked = {k: np.stack([m[k] for m in ms]) for k in ms[0]}
     diverged = _check_finite(run, state, stacked, done)
     rows = rows + run.rows(stacked)
-    _log_segment(run, done, stacked, seg_periods, dt)
+    report(run.progress_fn, stacked)
+    _log_segment(run, done, stacked, seg_periods, dt,
+                 eta_seconds(time.time() - t0, ran, n_total - done))
     run.write_curves(rows)
     if diverged:
       raise TrainingDiverged(diverged)
@@ -228,6 +237,15 @@ def _train_periods(run: _Run, state, done: int, rows: list, segment_evals: int,
                       {"periods_done": done, "rows": rows}, with_rest=checkpoint_buffer)
     seg_t0, pending, seg_periods, seg_dt = time.time(), [], 0, dt
   return state, done, rows, ran
+
+
+def _export(run: _Run, state, record: dict, env, done: int):
+  """policy/ (run.export) from the final state; a run with a representation logs why not."""
+  try:
+    export_policy(run.run_dir, run.real(fetch(state.agent.actor)), record, env,
+                  done * run.config.eval_every)
+  except ValueError as e:
+    run.log(f"[{run.robot}] policy not exported: {e}")
 
 
 def _write_timing(run: _Run, wall_s, compile_s, ran, run_s, device):
@@ -250,7 +268,7 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
               checkpoint_buffer: bool = True,
               log: Callable[[str], Any] | None = print, record_extra: dict | None = None,
               curriculum: dict | None = None, representation: str | None = None,
-              devices=None) -> RunResult:
+              devices=None, progress_fn: Callable[[int, dict], Any] | None = None) -> RunResult:
   """Trains ``env`` (an envdesign_jax robot name, or an Env object) for every seed and condition.
 
   seeds: the run keys are ``jax.random.PRNGKey(seed)`` (the same seeds in every condition).
@@ -260,7 +278,8 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
   checkpoint); None runs to the end. max_minutes: stop at the last segment boundary that keeps
   this call (compile included) within that many minutes of wall time. curriculum,
   representation and devices (default: every device; the seeds are split over them): see
-  get_program and BatchedProgram.
+  get_program and BatchedProgram. progress_fn(env_steps, metrics): called after every
+  evaluation with that evaluation's metrics ([condition, seed] arrays; see run.progress).
   Returns a RunResult.
   """
   if max_minutes is not None and not max_minutes > 0:
@@ -280,7 +299,7 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
   robot = env_label(env)
   run_dir = run_dir or os.path.join("runs", robot.replace(":", "_"))
   run = _Run(robot, config, prog, seeds, conditions, *params, keys, n_pad, run_dir,
-             log or (lambda *_: None))
+             log or (lambda *_: None), progress_fn)
   prog.check_memory(prog.template(keys, run.train_params))    # before any folder is made
   os.makedirs(run_dir, exist_ok=True)
   record = _record(run, env_kwargs, eval_kwargs, record_extra, curriculum, representation,
@@ -303,7 +322,7 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
       run.log(f"[{robot}] {run_dir} holds this run finished ({restored[1]} evaluation periods, "
               f"{config.total_steps} env steps): nothing to do, nothing rewritten")
       state, done, rows = restored
-      return RunResult(curves=pd.DataFrame(rows), state=run.real(state) if n_pad else state,
+      return RunResult(curves=curves_frame(rows), state=run.real(state) if n_pad else state,
                        periods_done=done, finished=True, run_dir=run_dir)
     if jax.process_index() == 0:
       with open(os.path.join(run_dir, "config.json"), "w") as f:
@@ -324,6 +343,7 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
                                             deadline)
     run_s = time.time() - run_t0
     df = run.write_curves(rows)
+    _export(run, state, record, env_obj, done)
     _write_timing(run, time.time() - t0, compile_s, ran, run_s, record["device"])
   finally:
     if mngr is not None:

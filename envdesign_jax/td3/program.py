@@ -73,7 +73,9 @@ class TrainOutput(NamedTuple):
   metrics: env_steps [E] int32 and, per evaluation, test_return (mean over episodes),
   test_return_std (over episodes), test_length (mean env steps), train_return (mean return of
   the training episodes that ended since the last evaluation; NaN if none), train_episodes,
-  critic_loss and actor_loss (means since the last evaluation; NaN if none) -- all [E].
+  critic_loss and actor_loss (means since the last evaluation; NaN if none) -- all [E] -- and
+  every test episode's own return and length, episode_returns [E, M] and episode_lengths [E, M]
+  int32 (M = eval_episodes).
   """
 
   state: RunnerState
@@ -154,6 +156,7 @@ class TD3:
         "train_return": nanmean(s["ret_sum"], s["ret_count"]), "train_episodes": s["ret_count"],
         "critic_loss": nanmean(s["closs_sum"], s["closs_count"]),
         "actor_loss": nanmean(s["aloss_sum"], s["aloss_count"]),
+        "episode_returns": ret, "episode_lengths": length,
     }
     return state.replace(eval_key=key, stats=_zero_stats()), metrics
 

@@ -1,0 +1,163 @@
+"""What a run folder gains beside curves.csv: every test episode (episodes.csv), the summary table
+(against stats on the same frame and a hand computation), the bootstrap-band plot, the
+progress_fn hook, TensorBoard series per (condition, seed), the ETA, and the policy export
+(load_policy's actions equal the final state's actor; evaluate_run through the export equals
+evaluate_run through the checkpoint)."""
+from __future__ import annotations
+
+import glob
+import json
+import os
+import struct
+
+import jax
+import numpy as np
+import pandas as pd
+import pytest
+
+from envdesign_jax import policy, run, stats
+from envdesign_jax.run import curves, progress, summary
+from tests.helpers.runs import POINT_MASS, RUN_CFG, RUN_KW
+
+N_EVALS = RUN_CFG.total_steps // RUN_CFG.eval_every + 1
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+  run_dir = str(tmp_path_factory.mktemp("outputs") / "run")
+  seen, lines = [], []
+  result = run.train_run(POINT_MASS, RUN_CFG, run_dir=run_dir,
+                         **{**RUN_KW, "log": lines.append,
+                            "progress_fn": lambda s, m: seen.append((s, m))})
+  return run_dir, result, seen, lines
+
+
+def test_episodes_csv_holds_every_test_episode(trained):
+  run_dir, result, _, _ = trained
+  ep = pd.read_csv(os.path.join(run_dir, "episodes.csv"))
+  assert len(ep) == 2 * 2 * N_EVALS * RUN_CFG.eval_episodes
+  assert sorted(set(ep.episode)) == list(range(RUN_CFG.eval_episodes))
+  cur = pd.read_csv(os.path.join(run_dir, "curves.csv"))
+  key = ["condition", "seed", "env_steps"]
+  mean = ep.groupby(key)["return"].mean().rename("ep_mean")
+  std = ep.groupby(key)["return"].std(ddof=0).rename("ep_std")
+  both = cur.join(mean, on=key).join(std, on=key)
+  np.testing.assert_allclose(both.ep_mean, both.test_return, rtol=1e-5, atol=1e-4)
+  np.testing.assert_allclose(both.ep_std, both.test_return_std, rtol=1e-4, atol=1e-4)
+  assert "episode_returns" not in result.curves.columns
+
+
+def test_summary_table_is_stats_of_the_curves(trained):
+  run_dir, _, _, _ = trained
+  cur = pd.read_csv(os.path.join(run_dir, "curves.csv"))
+  tab = pd.read_csv(os.path.join(run_dir, "summary.csv")).set_index("condition")
+  # by hand for one condition: each seed's last three evaluations, then the mean over seeds
+  for cond, g in cur.groupby("condition"):
+    finals = [s.sort_values("env_steps").test_return.to_numpy()[-3:].mean()
+              for _, s in g.groupby("seed")]
+    assert tab.loc[cond, "final"] == pytest.approx(np.mean(finals))
+    assert tab.loc[cond, "n_seeds"] == 2
+    # two seeds: the percentile bootstrap's 95 % ends are the two seeds' own values
+    assert (tab.loc[cond, "final_lo"], tab.loc[cond, "final_hi"]) == pytest.approx(
+        (min(finals), max(finals)))
+    assert tab.loc[cond, "iqm_final"] == pytest.approx(np.mean(finals))   # IQM of two = mean
+  ref = stats.summary_table(cur).set_index("condition")
+  for c in ("auc", "auc_lo", "auc_hi"):
+    np.testing.assert_allclose(tab[c], ref.loc[tab.index, c])
+  md = open(os.path.join(run_dir, "summary.md")).read()
+  assert "| action_scale=0.5 | 2 | 800 |" in md and "95 % percentile-bootstrap" in md
+
+
+def test_band_plot_and_iqm_table_across_folders(trained, tmp_path):
+  run_dir, _, _, _ = trained
+  assert os.path.getsize(os.path.join(run_dir, "curves.png")) > 1000
+  cur = pd.read_csv(os.path.join(run_dir, "curves.csv"))
+  two = pd.concat([cur.assign(robot="a"), cur.assign(robot="b", test_return=cur.test_return + 1)])
+  iq = summary.iqm_table(two, task="robot", n_boot=200).set_index("condition")
+  assert (iq.n_runs == 2).all() and (iq.n_tasks == 2).all()
+  fin = stats.per_seed_scores(two, by=("condition", "robot"))
+  for cond, g in fin.groupby("condition"):
+    assert iq.loc[cond, "iqm"] == pytest.approx(stats.iqm(g["final"].to_numpy()))
+  one = cur[cur.condition == cur.condition.iloc[0]]           # one condition: no IQM panel
+  curves.plot_curves(one, str(tmp_path / "c.png"))
+  assert os.path.getsize(tmp_path / "c.png") > 1000
+  assert summary.main([run_dir, run_dir]) == 0
+
+
+def test_progress_fn_gets_every_evaluation(trained):
+  _, result, seen, lines = trained
+  assert [s for s, _ in seen] == list(range(0, RUN_CFG.total_steps + 1, RUN_CFG.eval_every))
+  for s, m in seen:
+    assert m["test_return"].shape == (2, 2) and m["episode_returns"].shape == (2, 2, 2)
+    rows = result.curves[result.curves.env_steps == s]
+    for i, (_, g) in enumerate(rows.groupby("condition", sort=False)):
+      np.testing.assert_array_equal(m["test_return"][i], g.sort_values("seed").test_return)
+  assert all("ETA" in x for x in lines if "env steps" in x and "agent steps/s" in x)
+  assert "ETA 0s" in [x for x in lines if "agent steps/s" in x][-1]
+
+
+def test_eta_and_format():
+  assert progress.eta_seconds(10.0, 2, 3) == 15.0
+  assert progress.eta_seconds(10.0, 0, 3) == float("inf")
+  assert progress.eta_seconds(10.0, 2, 0) == 0.0
+  assert [progress.format_eta(s) for s in (42, 185, 3725, float("inf"))] == [
+      "42s", "3m05s", "1h02m", "?"]
+
+
+def _events(path):
+  """(tag, step, value) of a TFRecord event file, read with tensorboardX's protobuf classes."""
+  from tensorboardX.proto import event_pb2
+  out = []
+  with open(path, "rb") as f:
+    while head := f.read(12):
+      (n,) = struct.unpack("<Q", head[:8])
+      ev = event_pb2.Event.FromString(f.read(n))
+      f.read(4)
+      out += [(v.tag, ev.step, v.simple_value) for v in ev.summary.value]
+  return out
+
+
+def test_tensorboard_series_per_condition_and_seed(trained, tmp_path):
+  _, result, seen, _ = trained
+  tb = progress.TensorBoardProgress(str(tmp_path / "tb"), RUN_KW["conditions"], RUN_KW["seeds"])
+  for s, m in seen:
+    tb(s, m)
+  tb.close()
+  files = sorted(glob.glob(str(tmp_path / "tb" / "*" / "*" / "events.*")))
+  assert len(files) == 4
+  ev = _events(glob.glob(str(tmp_path / "tb" / "action_scale=0.5" / "seed1" / "events.*"))[0])
+  got = [(step, v) for tag, step, v in ev if tag == "test_return"]
+  want = result.curves.query("condition == 'action_scale=0.5' and seed == 1")
+  assert [s for s, _ in got] == list(want.env_steps)
+  np.testing.assert_allclose([v for _, v in got], want.test_return, rtol=1e-6)
+  # losses are NaN before the first update: those points are skipped
+  assert len([1 for tag, _, _ in ev if tag == "critic_loss"]) == np.isfinite(
+      want.critic_loss).sum()
+
+
+def test_exported_policy_acts_like_the_trained_actor(trained):
+  run_dir, result, _, _ = trained
+  with open(os.path.join(run_dir, "policy", "policy.json")) as f:
+    info = json.load(f)
+  assert info["observation_layout"] == ["obs[0]", "obs[1]"]
+  assert [c["eval_factors"]["action_scale"] for c in info["conditions"]] == [1.0, 0.5]
+  act, info = policy.load_policy(run_dir, condition="action_scale=0.5", seed=1)
+  assert info["env_steps"] == RUN_CFG.total_steps and info["seed"] == 1
+  _, prog = run.get_program(POINT_MASS, None, RUN_CFG)
+  actor = jax.tree.map(lambda x: x[1, 1], result.state.agent.actor)
+  obs = np.random.default_rng(0).normal(size=(7, 2)).astype(np.float32)
+  np.testing.assert_array_equal(np.asarray(act(obs)), np.asarray(prog.td3.nets.actor(actor, obs)))
+  with pytest.raises(ValueError, match="seed 5"):
+    policy.load_policy(run_dir, seed=5)
+  with pytest.raises(ValueError, match="no exported policy"):
+    policy.load_policy(os.path.dirname(run_dir))
+
+
+def test_evaluate_through_the_export_equals_the_checkpoint(trained):
+  run_dir, _, _, _ = trained
+  a = run.evaluate_run(run_dir, n_episodes=3, env=POINT_MASS, action_scale=0.25)
+  b = run.evaluate_run(run_dir, n_episodes=3, env=POINT_MASS, action_scale=0.25,
+                       step=RUN_CFG.total_steps // RUN_CFG.eval_every)
+  pd.testing.assert_frame_equal(a, b)
+  ep = run.evaluate_run(run_dir, n_episodes=3, env=POINT_MASS, per_episode=True)
+  assert len(ep) == 2 * 2 * 3 and set(ep.columns) >= {"episode", "return", "length"}
