@@ -3,10 +3,17 @@
 MJX ports of the PyBullet locomotion envs (Hopper, Walker2D, HalfCheetah, Ant, Humanoid) with the
 study's environment-design factors as jittable options, a vmapped TD3, and parity checks.
 """
-from envdesign_jax.env import EnvState, LocomotionEnv, Transition, load_model, make
-from envdesign_jax.env_protocol import Env
-from envdesign_jax.factors import EnvConfig, EnvParams, batch_params, make_params
-from envdesign_jax.robots import ROBOTS, RobotSpec, get_robot
+import os
+
+# MuJoCo picks its OpenGL backend when it is first imported (here, by env): without a display,
+# EGL (headless) for envdesign_jax.render unless MUJOCO_GL says otherwise; simulation ignores it.
+if not os.environ.get("DISPLAY"):
+  os.environ.setdefault("MUJOCO_GL", "egl")
+
+from envdesign_jax.env import EnvState, LocomotionEnv, Transition, load_model, make  # noqa: E402
+from envdesign_jax.env_protocol import Env  # noqa: E402
+from envdesign_jax.factors import EnvConfig, EnvParams, batch_params, make_params  # noqa: E402
+from envdesign_jax.robots import ROBOTS, RobotSpec, get_robot  # noqa: E402
 
 __all__ = ["ROBOTS", "Env", "EnvConfig", "EnvParams", "EnvState", "LocomotionEnv", "RobotSpec",
            "Transition", "batch_params", "get_robot", "load_model", "make", "make_params"]
