@@ -16,12 +16,15 @@ from envdesign_jax.run import evaluate_run
 def build_parser() -> argparse.ArgumentParser:
   p = argparse.ArgumentParser(
       prog="python -m envdesign_jax.evaluate",
-      description="Test a trained run's final policies (one per seed and condition) on a given "
-                  "condition: deterministic episodes, mean return and length per seed.")
+      description="Test a trained run's final policies (one per seed and condition; its "
+                  "exported policy/, else its latest checkpoint) on a given condition: "
+                  "deterministic episodes, mean return and length per seed.")
   p.add_argument("run_dir", help="a run folder written by python -m envdesign_jax.train")
   p.add_argument("--episodes", type=int, default=10, help="test episodes per seed (10)")
   p.add_argument("--seed", type=int, default=12345, help="seed of the test episodes' keys")
   p.add_argument("--out", default=None, help="write the table as CSV here")
+  p.add_argument("--per-episode", action="store_true",
+                 help="one row per test episode (return, length) instead of per seed")
   for f in dataclasses.fields(EnvParams):
     p.add_argument("--" + f.name.replace("_", "-"), type=float, default=None,
                    help=f"test value of the traced env factor {f.name} (default: the run's "
@@ -33,7 +36,8 @@ def main(argv=None) -> int:
   a = build_parser().parse_args(argv)
   overrides = {f.name: getattr(a, f.name) for f in dataclasses.fields(EnvParams)
                if getattr(a, f.name) is not None}
-  df = evaluate_run(a.run_dir, n_episodes=a.episodes, seed=a.seed, **overrides)
+  df = evaluate_run(a.run_dir, n_episodes=a.episodes, seed=a.seed, per_episode=a.per_episode,
+                    **overrides)
   print(df.to_string(index=False))
   if a.out:
     df.to_csv(a.out, index=False)
