@@ -10,7 +10,8 @@ rate is the agent's control rate. Headless rendering needs an OpenGL backend: ``
 libegl-mesa0 libgl1-mesa-dri) or
 ``MUJOCO_GL=osmesa`` (libosmesa6); mp4 files are written by imageio with imageio-ffmpeg (the
 ``video`` extra). ``--side-by-side`` also renders the PyBullet original (pybullet's TinyRenderer,
-headless) replaying the port's actions from the port's initial state (envdesign_jax.parity.video).
+headless) from the port's initial state, replaying the port's actions (or, with ``--closed-loop``,
+driven by the same policy on its own observations; envdesign_jax.parity.video).
 """
 from __future__ import annotations
 
@@ -46,7 +47,8 @@ class Episode:
 
 def render_model(robot: str) -> mujoco.MjModel:
   """The port's model of ``robot`` (assets/<robot>.xml) for drawing only: a 1 m checker texture
-  on the floor, a skybox, a directional light and one colour for the robot; the bodies, joints
+  on the floor, a skybox, a directional light (no shadows: at a grazing angle they streak) and
+  one colour for the robot; the bodies, joints
   and qpos layout are the simulation model's."""
   spec = mujoco.MjSpec.from_file(get_robot(robot).asset_path)
   spec.add_texture(name="checker", type=mujoco.mjtTexture.mjTEXTURE_2D,
@@ -63,7 +65,7 @@ def render_model(robot: str) -> mujoco.MjModel:
       g.material = "checker"
     else:
       g.rgba = ROBOT_RGBA
-  spec.worldbody.add_light(pos=(0, 0, 5), dir=(0.3, 0.3, -1),
+  spec.worldbody.add_light(pos=(0, 0, 5), dir=(0.3, 0.3, -1), castshadow=False,
                            type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, diffuse=(0.6,) * 3)
   return spec.compile()
 
@@ -171,6 +173,9 @@ def build_parser() -> argparse.ArgumentParser:
   p.add_argument("--side-by-side", action="store_true",
                  help="the PyBullet original beside the port, replaying the port's actions from "
                       "its initial state (needs the 'parity' extra)")
+  p.add_argument("--closed-loop", action="store_true",
+                 help="with --side-by-side: the policy drives the original from its own "
+                      "observations instead of the replayed actions")
   p.add_argument("--out", required=True, help="FILE.mp4, FILE.gif or FILE.png (the middle frame)")
   return p
 
@@ -181,12 +186,13 @@ def main(argv=None) -> int:
   try:
     frames, ep, info = render_policy(a.run_dir, a.seed, cond, a.steps, a.width, a.height,
                                      a.episode_seed)
+    act = policy_lib.load_policy(a.run_dir, cond, a.seed)[0] if a.closed_loop else None
     if a.side_by_side:
       # the parity bridge imports pybullet (the optional 'parity' extra): only for this option
       from envdesign_jax.parity import video
       d = camera_distance(render_model(info["robot"]))
       frames = video.side_by_side(frames, video.bullet_frames(info["robot"], ep, a.width,
-                                                               a.height, distance=d))
+                                                               a.height, distance=d, act=act))
     write_video(a.out, frames, 1.0 / ep.control_dt)
   except ValueError as e:
     print(f"error: {e}", file=sys.stderr)

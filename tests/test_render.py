@@ -73,6 +73,10 @@ def test_side_by_side_with_the_pybullet_original(episode):
   b = video.bullet_frames("hopper", ep, W, H, distance=3.0)
   assert len(b) == len(ep.qpos) and b[0].shape == (H, W, 3)
   assert b[0].std() > 10 and np.abs(b[0].astype(int) - b[-1]).mean() > 1
+  # closed loop: a policy drives the original from its own observations (here a constant one)
+  seen = []
+  c = video.bullet_frames("hopper", ep, W, H, act=lambda o: seen.append(o.shape) or np.zeros(3))
+  assert 2 <= len(c) <= len(ep.qpos) and set(seen) == {(15,)}
   both = video.side_by_side([np.zeros((H, W, 3), np.uint8)] * 2, b[:3])
   assert len(both) == 3 and both[0].shape == (H, 2 * W + 8, 3)
   np.testing.assert_array_equal(both[2][:, W + 8:], b[2])

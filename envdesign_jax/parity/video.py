@@ -1,5 +1,6 @@
 """The PyBullet original drawn beside the port: the original (envdesign_jax.parity.bridge) set to
-the port episode's initial state and stepped with the port's actions (open loop), drawn by
+the port episode's initial state and stepped with the port's actions (open loop) or by the same
+policy on its own observations (closed loop), drawn by
 pybullet's TinyRenderer (getCameraImage, headless) with a camera following the torso, as
 envdesign_jax.render draws the port. Where the two films part, the physics differ."""
 from __future__ import annotations
@@ -24,16 +25,26 @@ def _draw(env, width: int, height: int, distance: float, pitch: float) -> np.nda
 
 
 def bullet_frames(robot: str, episode, width: int = 480, height: int = 360,
-                  distance: float = 3.5, pitch: float = -12.0) -> list[np.ndarray]:
-  """One frame per state of the original replaying ``episode`` (render.Episode: the port's
-  initial qpos/qvel and its clipped actions): the initial state, then after each action."""
+                  distance: float = 3.5, pitch: float = -12.0, act=None) -> list[np.ndarray]:
+  """One frame per state of the original from ``episode``'s initial state (render.Episode: the
+  port's initial qpos/qvel and its clipped actions): the initial state, then after each action.
+  Without ``act`` the original replays the port's actions (open loop: small physics differences
+  grow); with ``act`` (obs -> action) the policy drives the original from its own observations
+  (closed loop) for as many steps, the first action the port's, stopping where the original
+  ends the episode."""
   env = bridge.load_original(robot)
   bridge.set_state(env, from_mujoco(robot, episode.qpos[0], episode.qvel[0],
                                     like=bridge.get_state(env)), bookkeeping=False)
   frames = [_draw(env, width, height, distance, pitch)]
-  for a in episode.actions:
-    bridge.step(env, a)
+  a = episode.actions[0]
+  for i in range(len(episode.actions)):
+    obs, _, done, _ = bridge.step(env, a)
     frames.append(_draw(env, width, height, distance, pitch))
+    if act is not None and done:
+      break
+    if i + 1 < len(episode.actions):
+      a = (episode.actions[i + 1] if act is None else
+           np.clip(np.asarray(act(obs.astype(np.float32))), -1.0, 1.0))
   env.close()
   return frames
 
