@@ -1,29 +1,53 @@
-"""brax's own PPO trainer runs on the env through brax's Env interface, with brax's own wrappers
-(episode limit, auto-reset, vmap) and evaluator: nothing of the env is adapted for it."""
+"""The brax face: the five robots in brax's env registry, the jax shim brax's trainers need, and
+brax's own PPO trainer running (and, in test_brax_learning.py, learning) on the env with brax's
+own wrappers (episode limit, auto-reset, vmap) and evaluator: nothing of the env adapted for it."""
 from __future__ import annotations
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 import pytest
 
 import envdesign_jax as E
+from envdesign_jax.env import BRAX_NAMES
+from envdesign_jax.env.brax import device_put_replicated
 
+brax_envs = pytest.importorskip("brax.envs")
 ppo = pytest.importorskip("brax.training.agents.ppo.train")
 
 
-def _device_put_replicated(x, devices):
-  """jax.device_put_replicated, removed from jax 0.10, which brax 0.14.2's PPO still calls."""
-  return jax.device_put(jax.tree.map(lambda a: jnp.stack([jnp.asarray(a)] * len(devices)), x),
-                        devices[0])
+def test_the_five_robots_are_in_brax_registry():
+  assert BRAX_NAMES == {r: f"envdesign_{r}" for r in
+                        ("hopper", "walker2d", "halfcheetah", "ant", "humanoid")}
+  for robot, name in BRAX_NAMES.items():
+    env = brax_envs.get_environment(name)
+    assert isinstance(env, E.LocomotionEnv) and isinstance(env, brax_envs.Env)
+    assert env.spec.name == robot
+    assert (env.observation_size, env.action_size) == (env.spec.obs_size, env.spec.action_size)
+  env = brax_envs.get_environment("envdesign_walker2d", kappa=0.5, torque_scale=1.2,
+                                  action_repeat=2)
+  np.testing.assert_array_equal(np.asarray([env.params.kappa, env.params.torque_scale]),
+                                np.float32([0.5, 1.2]))
+  assert env.action_repeat == 2
+  with pytest.raises(ValueError, match="kappa must be a number in \\[0, 1\\], got 2"):
+    brax_envs.get_environment("envdesign_hopper", kappa=2.0)
 
 
-def test_brax_ppo_trains_on_the_env(monkeypatch):
-  try:
-    jax.device_put_replicated  # noqa: B018
-  except AttributeError:
-    monkeypatch.setattr(jax, "device_put_replicated", _device_put_replicated, raising=False)
-  env = E.make("hopper")
+def test_device_put_replicated_shim():
+  """What jax < 0.10 returned: leaves stacked once per device, slice i on device i."""
+  devices = jax.devices()
+  out = device_put_replicated({"a": np.arange(3.0), "b": 2.0}, devices)
+  np.testing.assert_array_equal(out["a"], np.stack([np.arange(3.0)] * len(devices)))
+  assert out["b"].shape == (len(devices),) and float(out["b"][0]) == 2.0
+  assert not out["b"].weak_type      # as brax strips weak types from its steps' outputs
+  assert {s.device for s in out["a"].addressable_shards} == set(devices)
+  with pytest.raises(ValueError, match="at least one device"):
+    device_put_replicated(1.0, [])
+  # importing the package gave jax the function back where jax had dropped it
+  assert callable(jax.device_put_replicated)
+
+
+def test_brax_ppo_runs_on_the_registered_env():
+  env = brax_envs.get_environment("envdesign_hopper")
   progress = []
   make_policy, params, _ = ppo.train(
       environment=env, num_timesteps=320, num_envs=4, episode_length=20, unroll_length=5,
