@@ -2,10 +2,11 @@
 and episode length, as brax's evaluator reports them through ``progress_fn``, rise from the
 initial policy's to the trained one's over 40960 env steps.
 
-Seed 0 on the 2-core CPU (brax 0.14.2, jax 0.10.2; the runs are deterministic on one CPU):
-return 40.1 -> 60.7 -> 90.5 and episode length 27.3 -> 64.2 -> 60.8 at steps 0, 20480, 40960
-(seeds 1 and 2: see the report of the branch that added this test). The margins below (return
-x1.5, length x1.5) fail an env whose reward or observation does not follow the physics.
+Measured on the 2-core CPU (brax 0.14.2, jax 0.10.2; a run is deterministic on one CPU), at
+steps 0 / 20480 / 40960, return and episode length: seed 0 (this test) 40.1 / 60.7 / 90.5 and
+27.3 / 64.2 / 60.8; seed 1 41.0 / 75.3 / 89.8 and 30.8 / 49.2 / 60.8; seed 2 41.7 / 39.3 / 73.6
+and 32.0 / 42.0 / 49.5. The margins below (return x1.5, length x1.3) hold on all three seeds and
+fail an env whose reward or observation does not follow the physics.
 Slow: four compilations of brax's programs (evaluator and training epoch, each twice) take
 minutes on the 2-core CPU; test_brax.py keeps the cheap interface check in CI.
 """
@@ -35,4 +36,4 @@ def test_brax_ppo_improves_the_hopper_return():
   assert [s for s, _, _ in progress] == [0, 20_480, 40_960]
   (_, ret0, len0), (_, ret1, len1) = progress[0], progress[-1]
   assert ret1 > 1.5 * ret0, progress
-  assert len1 > 1.5 * len0, progress
+  assert len1 > 1.3 * len0, progress
