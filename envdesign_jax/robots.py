@@ -10,7 +10,14 @@ from __future__ import annotations
 import dataclasses
 import os
 
-ASSETS_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "assets")
+_PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__))
+# The source of the MJCF files: the repository's top-level assets/ (tools/build_assets writes it).
+SOURCE_ASSETS_DIR = os.path.join(os.path.dirname(_PACKAGE_DIR), "assets")
+# What the envs load: the copy a wheel ships as package data in envdesign_jax/assets/ (setup.py
+# maps the package envdesign_jax.assets onto the top-level assets/), else, in a source checkout
+# (editable install or the repository on sys.path), the source itself.
+_PACKAGED_ASSETS_DIR = os.path.join(_PACKAGE_DIR, "assets")
+ASSETS_DIR = _PACKAGED_ASSETS_DIR if os.path.isdir(_PACKAGED_ASSETS_DIR) else SOURCE_ASSETS_DIR
 
 
 @dataclasses.dataclass(frozen=True)
@@ -38,7 +45,14 @@ class RobotSpec:
 
   @property
   def asset_path(self) -> str:
-    return os.path.join(ASSETS_DIR, self.asset)
+    """The MJCF file of this robot; a clear error when the install lacks it."""
+    path = os.path.join(ASSETS_DIR, self.asset)
+    if not os.path.isfile(path):
+      raise FileNotFoundError(
+          f"robot model {path} not found: the MJCF files ship in the wheel as envdesign_jax/assets "
+          "or live in the repository's assets/; reinstall the package (pip install envdesign_jax) "
+          "or run from a full checkout")
+    return path
 
 
 def _limits(*groups):

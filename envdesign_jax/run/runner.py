@@ -4,6 +4,8 @@
 jitted call per evaluation period, and after every segment of ``segment_evals`` periods writes:
 
     <run_dir>/config.json      what was run (TD3 config, env options, seeds, conditions)
+    <run_dir>/run_info.json    where and from what: commit, command line, versions, XLA flags,
+                               devices; one record per call, a resumed call appends (run_info)
     <run_dir>/curves.csv       tidy: one row per condition, seed and evaluation
     <run_dir>/curves.png       test return, mean +- std over seeds, one line per condition
     <run_dir>/checkpoints/<n>  orbax (run.checkpoint): "agent", "rest" (off with
@@ -30,6 +32,7 @@ import numpy as np
 import pandas as pd
 from jax.experimental import multihost_utils
 
+from envdesign_jax.run import run_info
 from envdesign_jax.run.checkpoint import manager, restore_latest, save_checkpoint
 from envdesign_jax.run.conditions import condition_params
 from envdesign_jax.run.curves import metrics_to_rows, write_curves
@@ -263,6 +266,7 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
   get_program and BatchedProgram.
   Returns a RunResult.
   """
+  started = time.time()
   if max_minutes is not None and not max_minutes > 0:
     raise ValueError(f"max_minutes must be a number > 0, got {max_minutes!r}")
   conditions = [dict(c) for c in (conditions or [{}])]
@@ -308,6 +312,8 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
     if jax.process_index() == 0:
       with open(os.path.join(run_dir, "config.json"), "w") as f:
         json.dump(record, f, indent=2)
+    run_info.start(run_dir, started, restored[1] if restored is not None else 0,
+                   fresh=not resume, log=run.log)
     template = prog.template(keys, run.train_params)
     run.log(f"[{robot}] compiling the training program ({len(conditions)} condition(s) x "
             f"{len(seeds)} seed(s); on a CPU this takes from seconds to minutes)...")
@@ -325,6 +331,7 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
     run_s = time.time() - run_t0
     df = run.write_curves(rows)
     _write_timing(run, time.time() - t0, compile_s, ran, run_s, record["device"])
+    run_info.finish(run_dir, done)
   finally:
     if mngr is not None:
       mngr.close()

@@ -11,8 +11,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from envdesign_jax.robots import ASSETS_DIR as ASSETS
 from envdesign_jax.robots import ROBOTS as ROBOT_TABLE
+from envdesign_jax.robots import SOURCE_ASSETS_DIR as ASSETS
 
 ROBOTS = list(ROBOT_TABLE)
 

@@ -22,7 +22,7 @@ import sys
 import mujoco
 
 from envdesign_jax.parity import bridge
-from envdesign_jax.robots import ASSETS_DIR, ROBOTS, get_robot
+from envdesign_jax.robots import ROBOTS, SOURCE_ASSETS_DIR, get_robot
 from tools.build_assets.assemble import assemble
 from tools.build_assets.collisions import compute_excludes, pair_counts
 from tools.build_assets.extract import extract
@@ -72,7 +72,8 @@ def main():
   ap = argparse.ArgumentParser()
   ap.add_argument("--skip-mjx", action="store_true")
   ap.add_argument("--only", default="")
-  ap.add_argument("--out", default=ASSETS_DIR, help="folder to write <robot>.xml into")
+  ap.add_argument("--out", default=SOURCE_ASSETS_DIR,
+                  help="folder to write <robot>.xml into (default: the repository's assets/)")
   args = ap.parse_args()
   keys = [k for k in ROBOTS if not args.only or k in args.only.split(",")]
   os.makedirs(args.out, exist_ok=True)

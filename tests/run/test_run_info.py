@@ -1,0 +1,108 @@
+"""run_info.json (issue 15): the commit (and whether the checkout was dirty) of the code that ran,
+the command line, versions, XLA settings and devices; a resumed run appends its record and keeps
+the first, a replaced run (resume=False) starts the list afresh, a finished run is not touched."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import jax
+import pytest
+
+from envdesign_jax import run
+from envdesign_jax.run import run_info
+from tests.helpers.runs import POINT_MASS, RUN_CFG, RUN_KW
+
+
+def _sh(cwd, *args):
+  return subprocess.run(args, cwd=cwd, capture_output=True, text=True, check=True).stdout.strip()
+
+
+@pytest.fixture()
+def checkout(tmp_path):
+  """A git repository holding envdesign_jax/__init__.py, one commit; (root, that commit)."""
+  root = tmp_path / "repo"
+  (root / "envdesign_jax").mkdir(parents=True)
+  (root / "envdesign_jax" / "__init__.py").write_text("x = 1\n")
+  (root / "README.md").write_text("a\n")
+  _sh(root, "git", "init", "-q")
+  _sh(root, "git", "add", ".")
+  _sh(root, "git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "one")
+  return root, _sh(root, "git", "log", "-1", "--format=%H")
+
+
+def test_git_state_commit_and_dirty(checkout):
+  root, commit = checkout
+  clean = run_info.git_state(str(root))
+  assert clean == {"commit": commit, "dirty": False, "changes": [], "checkout": str(root)}
+  (root / "notes.txt").write_text("untracked outside the package: not dirty\n")
+  assert run_info.git_state(str(root))["dirty"] is False
+  (root / "envdesign_jax" / "new.py").write_text("# untracked in the package: dirty\n")
+  state = run_info.git_state(str(root))
+  assert state["dirty"] is True and state["changes"] == ["envdesign_jax/new.py"]
+  os.remove(root / "envdesign_jax" / "new.py")
+  (root / "README.md").write_text("changed\n")
+  state = run_info.git_state(str(root))
+  assert state["commit"] == commit and state["dirty"] is True and state["changes"] == ["README.md"]
+
+
+def test_git_state_outside_a_checkout_is_none(tmp_path, checkout):
+  none = {"commit": None, "dirty": None, "changes": None, "checkout": None}
+  assert run_info.git_state(str(tmp_path / "nowhere")) == none        # no such folder
+  (tmp_path / "plain").mkdir()
+  assert run_info.git_state(str(tmp_path / "plain")) == none          # not a repository
+  # a package folder inside a repository that does not track it (a venv's site-packages)
+  root, _ = checkout
+  site = root / "venv" / "site-packages"
+  (site / "envdesign_jax").mkdir(parents=True)
+  (site / "envdesign_jax" / "__init__.py").write_text("")
+  assert run_info.git_state(str(site)) == none
+
+
+def test_a_run_records_every_call_and_keeps_the_first(tmp_path, monkeypatch):
+  monkeypatch.setenv("JAX_TEST_SETTING_FOR_RUN_INFO", "yes")
+  d = str(tmp_path / "r")
+  path = os.path.join(d, run_info.FILE)
+  part = run.train_run(POINT_MASS, RUN_CFG, run_dir=d, max_periods=1, **RUN_KW)
+  assert part.periods_done == 1
+  first = run_info.read(d)
+  assert len(first) == 1
+  rec = first[0]
+  assert rec["periods_at_start"] == 0 and rec["periods_at_end"] == 1
+  assert rec["started_utc"] <= rec["ended_utc"]
+  assert rec["command"] == sys.argv and rec["cwd"] == os.getcwd()
+  assert rec["packages"]["jax"] == jax.__version__
+  assert rec["packages"]["numpy"] == __import__("numpy").__version__
+  assert set(run_info.PACKAGES) <= set(rec["packages"])
+  assert rec["env"]["XLA_FLAGS"] == os.environ["XLA_FLAGS"]      # tests/conftest.py sets it
+  assert rec["env"]["JAX_TEST_SETTING_FOR_RUN_INFO"] == "yes"
+  assert rec["jax_config"]["jax_enable_x64"] == jax.config.jax_enable_x64
+  assert [(x["platform"], x["kind"]) for x in rec["devices"]] == [
+      (x.platform, x.device_kind) for x in jax.devices()]
+  assert rec["git"] == run_info.git_state()
+  # resumed: the first record kept as it was, the second appended
+  rest = run.train_run(POINT_MASS, RUN_CFG, run_dir=d, **RUN_KW)
+  assert rest.finished
+  both = run_info.read(d)
+  n_periods = RUN_CFG.total_steps // RUN_CFG.eval_every
+  assert len(both) == 2 and both[0] == rec
+  assert both[1]["periods_at_start"] == 1 and both[1]["periods_at_end"] == n_periods
+  # finished: nothing rewritten
+  saved = open(path, "rb").read()
+  run.train_run(POINT_MASS, RUN_CFG, run_dir=d, **RUN_KW)
+  assert open(path, "rb").read() == saved
+  # replaced (resume=False): the list starts again
+  run.train_run(POINT_MASS, RUN_CFG, run_dir=d, max_periods=1, resume=False, **RUN_KW)
+  again = run_info.read(d)
+  assert len(again) == 1 and again[0]["periods_at_start"] == 0
+  assert json.load(open(os.path.join(d, "config.json")))["robot"]     # config.json beside it
+  # an unreadable file on resume: kept aside, not lost, and a new list started
+  with open(path, "w") as f:
+    f.write("{not json")
+  logs = []
+  run.train_run(POINT_MASS, RUN_CFG, run_dir=d, max_periods=1, **{**RUN_KW, "log": logs.append})
+  assert open(path + ".unreadable").read() == "{not json"
+  assert [r["periods_at_start"] for r in run_info.read(d)] == [1]
+  assert any("unreadable" in line for line in logs), logs
