@@ -4,7 +4,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test test-all parity assets bench clean
+.PHONY: install run test test-all check-wheel parity assets bench clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -22,6 +22,11 @@ run: $(STAMP)
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/python -m pytest -q
+
+# The wheel as a user installs it: built, installed (not editable) with its dependencies into a
+# fresh venv outside the repository and tried there (tools/check_wheel.sh; CI runs it).
+check-wheel:
+	bash tools/check_wheel.sh $(PY)
 
 # Everything, the slow learning tests included.
 test-all: $(STAMP)
