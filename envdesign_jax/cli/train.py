@@ -11,8 +11,9 @@ Without ``--full`` / ``--small`` the size follows the machine: on a GPU the stud
 settings (10 seeds, 1M env steps, 25k random start steps, 10 test episodes every 5000 steps,
 256-256 networks); on a CPU a small run that finishes within minutes (2 seeds, 20k env steps,
 2k random start steps, 5 test episodes every 2000 steps, 64-64 networks). Any option given on
-the command line overrides the preset. The run folder gets config.json, curves.csv, curves.png,
-timing.json and orbax checkpoints; running the same command again resumes from the last one.
+the command line overrides the preset. The run folder gets config.json, run_info.json (commit,
+command line, versions, devices), curves.csv, curves.png, timing.json and orbax checkpoints;
+running the same command again resumes from the last one.
 
 The seeds are split over every device JAX sees (jax.sharding: a Mesh over the devices, the seed
 axis partitioned, one shard_map'ed program); the first progress line says how. A seed's result
