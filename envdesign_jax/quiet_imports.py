@@ -19,12 +19,17 @@ import sys
 # the expected notices: the optional warp backend not installed
 _ABSENT_WARP = re.compile(r"^Failed to import (warp|mujoco_warp): No module named 'warp'$")
 
-_captured = io.StringIO()
-with contextlib.redirect_stdout(_captured):
-  import mujoco.mjx  # noqa: F401  (imported for its side effect: the notices, captured)
 
+def _passed_on(text: str) -> str:
+  """``text`` without the expected notices."""
+  return "".join(ln for ln in text.splitlines(keepends=True)
+                 if not _ABSENT_WARP.match(ln.rstrip("\n")))
+
+
+_captured = io.StringIO()
+try:
+  with contextlib.redirect_stdout(_captured):
+    import mujoco.mjx  # noqa: F401  (imported for its side effect: the notices, captured)
+finally:                     # also when the import fails: what it printed is not lost
+  sys.stdout.write(_passed_on(_captured.getvalue()))
 DROPPED = [ln for ln in _captured.getvalue().splitlines() if _ABSENT_WARP.match(ln)]
-_kept = "".join(ln for ln in _captured.getvalue().splitlines(keepends=True)
-                if not _ABSENT_WARP.match(ln.rstrip("\n")))
-if _kept:
-  sys.stdout.write(_kept)

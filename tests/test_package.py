@@ -14,6 +14,7 @@ import zipfile
 
 import pytest
 
+from envdesign_jax import quiet_imports
 from envdesign_jax.robots import ROBOTS, SOURCE_ASSETS_DIR
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -34,6 +35,15 @@ def test_the_warp_notice_exists_without_the_filter():
   r = _run("import mujoco.mjx")
   assert r.returncode == 0, r.stderr
   assert len(WARP_NOTICE.findall(r.stdout)) == 2, r.stdout
+
+
+def test_only_the_absent_warp_notices_are_dropped():
+  text = ("Failed to import warp: No module named 'warp'\n"
+          "Failed to import mujoco_warp: No module named 'warp'\n"
+          "Failed to import warp: CUDA driver version is insufficient\n"
+          "another line\n")
+  assert quiet_imports._passed_on(text) == ("Failed to import warp: CUDA driver version is "
+                                            "insufficient\nanother line\n")
 
 
 def test_import_is_silent():
