@@ -20,8 +20,10 @@ T0=$SECONDS
 step() { echo "[check_wheel +$((SECONDS - T0)) s] $*"; }
 case "$WORK" in "$REPO"/*) echo "check_wheel: $WORK is inside the repository" >&2; exit 1;; esac
 export JAX_PLATFORMS="${JAX_PLATFORMS:-cpu}"
-# the compile-time flags of tests/conftest.py (XLA's CPU fusion emitters double MJX compiles)
-export XLA_FLAGS="${XLA_FLAGS:---xla_cpu_use_fusion_emitters=false --xla_cpu_parallel_codegen_split_count=1}"
+# the compile-time flags of tests/conftest.py (XLA's CPU fusion emitters double MJX compiles),
+# unless XLA_FLAGS is set; set below only where the installed XLA knows them (jaxlib 0.11 aborts
+# on --xla_cpu_use_fusion_emitters)
+FAST_FLAGS="--xla_cpu_use_fusion_emitters=false --xla_cpu_parallel_codegen_split_count=1"
 
 step "copying the source to $WORK/src"
 mkdir -p "$WORK/src" "$WORK/dist" "$WORK/run"
@@ -43,6 +45,13 @@ step "installing it with its dependencies and the gym extra"
 "$V/pip" check
 
 cd "$WORK/run"
+if [ -z "${XLA_FLAGS:-}" ]; then
+  if XLA_FLAGS="$FAST_FLAGS" "$V/python" -c "import jax.numpy as j; j.zeros(1).block_until_ready()" \
+      > /dev/null 2>&1; then
+    export XLA_FLAGS="$FAST_FLAGS"
+  fi
+fi
+step "jax $("$V/python" -c "import jax; print(jax.__version__)"), XLA_FLAGS='${XLA_FLAGS:-}'"
 step "import envdesign_jax (must print nothing)"
 out="$("$V/python" -c "import envdesign_jax" 2>&1)"
 if [ -n "$out" ]; then echo "check_wheel: import envdesign_jax printed:"; echo "$out"; exit 1; fi
