@@ -41,7 +41,8 @@ WHL="$(ls "$WORK"/dist/envdesign_jax-*.whl)"
 step "built $(basename "$WHL")"
 
 step "installing it with its dependencies and the gym extra"
-"$V/pip" install -q "$WHL[gym]"
+# --no-compile: no .pyc for the thousands of files never imported here (halves install and cleanup)
+"$V/pip" install -q --no-compile "$WHL[gym]"
 "$V/pip" check
 
 cd "$WORK/run"
@@ -118,7 +119,12 @@ for script in envdesign-eval envdesign-parity envdesign-study; do
 done
 
 if "$V/python" -c "import importlib.util as u, sys; sys.exit(u.find_spec('envdesign_jax.gymnasium_env') is None)"; then
-  step "gymnasium check_env on envdesign_jax/HopperBulletEnv-v0"
+  step "import envdesign_jax.gymnasium_env (must print nothing)"
+  out="$("$V/python" -c "import envdesign_jax.gymnasium_env" 2>&1)"
+  if [ -n "$out" ]; then echo "check_wheel: the import printed:"; echo "$out"; exit 1; fi
+  # the render checks need an OpenGL context (MUJOCO_GL=egl/osmesa on a machine without a
+  # display): the gymnasium tests cover them; here the API checks
+  step "gymnasium check_env on envdesign_jax/HopperBulletEnv-v0 (render checks skipped)"
   "$V/python" - <<'EOF'
 import gymnasium
 from gymnasium.utils.env_checker import check_env
@@ -126,7 +132,7 @@ from gymnasium.utils.env_checker import check_env
 import envdesign_jax.gymnasium_env  # noqa: F401  (registers the ids)
 
 env = gymnasium.make("envdesign_jax/HopperBulletEnv-v0")
-check_env(env.unwrapped)
+check_env(env.unwrapped, skip_render_check=True)
 print("  check_env passed")
 EOF
 else
