@@ -13,16 +13,15 @@ and ``--seeds`` override it).
 
 All training values x seeds train in ONE jitted program (the factor is traced); the trained
 policies are then evaluated, again in one program per test value. Writes under --out:
-the run folder (curves.csv, curves.png, checkpoints), cross_eval.csv (one row per train value,
-seed and test value) and cross_eval.md (mean +- std over seeds: train values x test values),
-each headed by the command, commit and device that made it.
+the run folder (curves.csv, curves.png, run_info.json, checkpoints), cross_eval.csv (one row per
+train value, seed and test value) and cross_eval.md (mean +- std over seeds: train values x test
+values), each headed by the command, commit and device that made it.
 """
 from __future__ import annotations
 
 import argparse
 import dataclasses
 import os
-import subprocess
 import sys
 
 import jax
@@ -31,6 +30,7 @@ import pandas as pd
 
 from envdesign_jax import factors
 from envdesign_jax import run as run_lib
+from envdesign_jax.run import run_info
 from envdesign_jax.run.programs import env_label
 from envdesign_jax.td3 import PRESETS
 
@@ -56,11 +56,11 @@ def check_values(factor, train_values, test_values):
 
 
 def _commit() -> str:
-  try:
-    return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                          cwd=os.path.dirname(os.path.abspath(__file__))).stdout.strip() or "?"
-  except OSError:
-    return "?"
+  """The code's commit (run_info.git_state), marked when its checkout had changes."""
+  git = run_info.git_state()
+  if git["commit"] is None:
+    return "? (not a git checkout)"
+  return git["commit"][:9] + (" with uncommitted changes" if git["dirty"] else "")
 
 
 def run(robot, factor, train_values, test_values, seeds, config, out, n_episodes=10,

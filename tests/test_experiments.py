@@ -5,6 +5,7 @@ import os
 import numpy as np
 import pytest
 
+from envdesign_jax.run import run_info
 from tests.helpers.runs import POINT_MASS, RUN_CFG
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -27,6 +28,8 @@ def test_cross_evaluation_table(tmp_path):
   assert set(df.train_value) == {1.0, 0.5} and set(df.test_value) == {1.0, 0.25}
   assert np.all(np.isfinite(df.test_return))
   assert "| 0.5 |" in md and (tmp_path / "ce" / "cross_eval.md").exists()
+  assert f"at commit {run_info.git_state()['commit'][:9]}" in md      # this checkout's commit
+  assert (tmp_path / "ce" / "run_info.json").exists()
 
 
 def test_cross_evaluation_refuses_bad_values_before_training(tmp_path, capsys):
