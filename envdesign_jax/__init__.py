@@ -4,7 +4,7 @@ MJX ports of the PyBullet locomotion envs (Hopper, Walker2D, HalfCheetah, Ant, H
 study's environment-design factors as jittable options, a vmapped TD3, and parity checks.
 """
 # first: mujoco.mjx imported without its "Failed to import warp" notices (quiet_imports.py)
-import envdesign_jax.quiet_imports  # noqa: F401
+from envdesign_jax import quiet_imports  # noqa: F401
 from envdesign_jax.env import EnvState, LocomotionEnv, Transition, load_model, make
 from envdesign_jax.env_protocol import Env
 from envdesign_jax.factors import EnvConfig, EnvParams, batch_params, make_params
