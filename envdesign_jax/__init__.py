@@ -10,6 +10,8 @@ import os
 if not os.environ.get("DISPLAY"):
   os.environ.setdefault("MUJOCO_GL", "egl")
 
+# then: mujoco.mjx imported without its "Failed to import warp" notices (quiet_imports.py)
+from envdesign_jax import quiet_imports  # noqa: E402, F401
 from envdesign_jax.env import EnvState, LocomotionEnv, Transition, load_model, make  # noqa: E402
 from envdesign_jax.env_protocol import Env  # noqa: E402
 from envdesign_jax.factors import EnvConfig, EnvParams, batch_params, make_params  # noqa: E402

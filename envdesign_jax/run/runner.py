@@ -4,6 +4,8 @@
 jitted call per evaluation period, and after every segment of ``segment_evals`` periods writes:
 
     <run_dir>/config.json      what was run (TD3 config, env options, seeds, conditions)
+    <run_dir>/run_info.json    where and from what: commit, command line, versions, XLA flags,
+                               devices; one record per call, a resumed call appends (run_info)
     <run_dir>/curves.csv       tidy: one row per condition, seed and evaluation
     <run_dir>/episodes.csv     every test episode's return and length
     <run_dir>/curves.png       test return, mean over seeds with a 95 % bootstrap band, one line
@@ -32,6 +34,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax.experimental import multihost_utils
 
+from envdesign_jax.run import run_info
 from envdesign_jax.run.checkpoint import manager, restore_latest, save_checkpoint
 from envdesign_jax.run.conditions import condition_params
 from envdesign_jax.run.curves import curves_frame, metrics_to_rows, write_curves
@@ -282,6 +285,7 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
   evaluation with that evaluation's metrics ([condition, seed] arrays; see run.progress).
   Returns a RunResult.
   """
+  started = time.time()
   if max_minutes is not None and not max_minutes > 0:
     raise ValueError(f"max_minutes must be a number > 0, got {max_minutes!r}")
   conditions = [dict(c) for c in (conditions or [{}])]
@@ -327,6 +331,8 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
     if jax.process_index() == 0:
       with open(os.path.join(run_dir, "config.json"), "w") as f:
         json.dump(record, f, indent=2)
+    run_info.start(run_dir, started, restored[1] if restored is not None else 0,
+                   fresh=not resume, log=run.log)
     template = prog.template(keys, run.train_params)
     run.log(f"[{robot}] compiling the training program ({len(conditions)} condition(s) x "
             f"{len(seeds)} seed(s); on a CPU this takes from seconds to minutes)...")
@@ -345,6 +351,7 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
     df = run.write_curves(rows)
     _export(run, state, record, env_obj, done)
     _write_timing(run, time.time() - t0, compile_s, ran, run_s, record["device"])
+    run_info.finish(run_dir, done)
   finally:
     if mngr is not None:
       mngr.close()
