@@ -18,8 +18,10 @@ install: $(STAMP)
 run: $(STAMP)
 	$(BIN)/python -m envdesign_jax.train
 
-# The tests CI runs (skips those marked slow), after the linter.
+# The tests CI runs (skips those marked slow), after the linter; first the system libraries of
+# the headless render tests (EGL, tools/install_sysdeps.sh).
 test: $(STAMP)
+	bash tools/install_sysdeps.sh
 	$(BIN)/ruff check .
 	$(BIN)/python -m pytest -q
 

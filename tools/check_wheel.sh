@@ -7,9 +7,8 @@
 #   3. from a folder outside the repository: `import envdesign_jax` prints nothing; every robot
 #      is made from the packaged MJCF and one vmapped step taken; envdesign-train runs a few
 #      thousand Hopper steps and writes run_info.json (no commit: not a git checkout);
-#      envdesign-eval, envdesign-parity (and envdesign-study, when present) answer --help;
-#      gymnasium's check_env passes on the gymnasium env, when envdesign_jax.gymnasium_env is in
-#      the package (skipped, with a line saying so, otherwise).
+#      envdesign-eval, envdesign-parity and envdesign-study answer --help;
+#      gymnasium's check_env passes on the gymnasium env (envdesign_jax.gymnasium_env).
 # Usage: tools/check_wheel.sh [PYTHON]  (default python3); KEEP=1 keeps the temporary folder.
 set -euo pipefail
 REPO="$(cd "$(dirname "$0")/.." && pwd)"
@@ -109,7 +108,6 @@ EOF
 
 for script in envdesign-eval envdesign-parity envdesign-study; do
   if [ ! -x "$V/$script" ]; then
-    [ "$script" = envdesign-study ] && { step "$script: not in this package, skipped"; continue; }
     echo "check_wheel: console script $script missing" >&2; exit 1
   fi
   step "$script --help"
@@ -118,14 +116,13 @@ for script in envdesign-eval envdesign-parity envdesign-study; do
   if grep -q "Failed to import" help.txt; then cat help.txt; exit 1; fi
 done
 
-if "$V/python" -c "import importlib.util as u, sys; sys.exit(u.find_spec('envdesign_jax.gymnasium_env') is None)"; then
-  step "import envdesign_jax.gymnasium_env (must print nothing)"
-  out="$("$V/python" -c "import envdesign_jax.gymnasium_env" 2>&1)"
-  if [ -n "$out" ]; then echo "check_wheel: the import printed:"; echo "$out"; exit 1; fi
-  # the render checks need an OpenGL context (MUJOCO_GL=egl/osmesa on a machine without a
-  # display): the gymnasium tests cover them; here the API checks
-  step "gymnasium check_env on envdesign_jax/HopperBulletEnv-v0 (render checks skipped)"
-  "$V/python" - <<'EOF'
+step "import envdesign_jax.gymnasium_env (must print nothing)"
+out="$("$V/python" -c "import envdesign_jax.gymnasium_env" 2>&1)"
+if [ -n "$out" ]; then echo "check_wheel: the import printed:"; echo "$out"; exit 1; fi
+# the render checks need an OpenGL context (MUJOCO_GL=egl/osmesa on a machine without a
+# display): the gymnasium tests cover them; here the API checks
+step "gymnasium check_env on envdesign_jax/HopperBulletEnv-v0 (render checks skipped)"
+"$V/python" - <<'EOF'
 import gymnasium
 from gymnasium.utils.env_checker import check_env
 
@@ -135,7 +132,4 @@ env = gymnasium.make("envdesign_jax/HopperBulletEnv-v0")
 check_env(env.unwrapped, skip_render_check=True)
 print("  check_env passed")
 EOF
-else
-  step "SKIPPED gymnasium check_env: envdesign_jax.gymnasium_env is not in this package"
-fi
 step "wheel check passed"

@@ -5,9 +5,9 @@
 # and the section READMEs, tables and figures unpacked for a quick look. Call it again within
 # the machine's idle window to keep waiting; every run stops itself before MAX_MIN minutes.
 #
-#   PLAN     "robot=section,section robot=section ..." one process per item (default below)
+#   PLAN     "robot=section,section robot=section ..." one process per item, run one after another (default below)
 #   SEEDS    seeds per condition (5)        BUDGET   env steps per run (300000)
-#   MAX_MIN  minutes of training per process (20)     SEG  evaluations per curve write (2)
+#   MAX_MIN  minutes of training for the whole plan (20)     SEG  evaluations per curve write (2)
 #   EXTRA    more flags for `python -m envdesign_jax.study` (e.g. "--eval-episodes 5")
 #   RESTART=1   start a new PLAN on a machine where one has run (same work folder: what
 #               finished is kept, only what is missing trains)
