@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import errno
 import os
 import sys
 
@@ -36,6 +37,10 @@ from envdesign_jax.td3 import PRESETS, TD3Config
 from envdesign_jax.td3.config import FIELDS
 
 _FIELDS = {f.name: f for f in FIELDS}
+
+
+DISK_FULL = ("; the last complete checkpoint and curves are kept: free some space and rerun the "
+             "same command to resume")
 
 
 def _env_fields():
@@ -269,8 +274,10 @@ def main(argv=None, env=None) -> int:
     print(f"error: {e}", file=sys.stderr)
     return 2
   except OSError as e:                   # the run folder: not writable, a file, a full disk
+    full = e.errno in (errno.ENOSPC, errno.EDQUOT)
     print(f"error: run folder {run_dir}: {e.strerror or e}"
-          f"{f' ({e.filename})' if e.filename else ''}", file=sys.stderr)
+          f"{f' ({e.filename})' if e.filename else ''}{DISK_FULL if full else ''}",
+          file=sys.stderr)
     return 2
   except KeyboardInterrupt:
     print(f"interrupted: {run_dir} keeps its last checkpoint; rerun the same command to resume",

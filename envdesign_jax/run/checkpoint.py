@@ -11,8 +11,10 @@ deleted so that the run can save that step again) and raises a clear error when 
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
+import logging
 import math
 import os
 
@@ -80,8 +82,9 @@ def save_checkpoint(mngr, step: int, state, meta: dict, with_rest: bool = True):
            "meta": ocp.args.JsonSave(meta)}
   if with_rest:
     items["rest"] = ocp.args.StandardSave(_to_saveable(state.replace(agent=None)))
-  mngr.save(step, args=ocp.args.Composite(**items))
-  mngr.wait_until_finished()
+  with _quiet_orbax():
+    mngr.save(step, args=ocp.args.Composite(**items))
+    mngr.wait_until_finished()
   if jax.process_index() == 0:
     folder = step_dir(mngr, step)
     tmp = os.path.join(folder, MANIFEST + ".tmp")
@@ -92,6 +95,20 @@ def save_checkpoint(mngr, step: int, state, meta: dict, with_rest: bool = True):
     os.replace(tmp, os.path.join(folder, MANIFEST))
   if jax.process_count() > 1:
     multihost_utils.sync_global_devices(f"envdesign_jax: checkpoint {step} manifest")
+
+
+@contextlib.contextmanager
+def _quiet_orbax():
+  """orbax logs a failed save's traceback (about 130 lines, from its save threads) before it
+  raises the error; the error is raised all the same and the caller reports it (a full disk:
+  one line from the CLI), so orbax's logger is held to CRITICAL while saving."""
+  log = logging.getLogger("absl")
+  level = log.level
+  log.setLevel(logging.CRITICAL)
+  try:
+    yield
+  finally:
+    log.setLevel(level)
 
 
 def step_dir(mngr, step: int) -> str:

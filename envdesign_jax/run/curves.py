@@ -30,15 +30,34 @@ def metrics_to_rows(metrics: dict, seeds, conditions, extra: dict) -> list[dict]
 
 
 def write_curves(run_dir: str, rows: list[dict], title: str = ""):
-  """Writes curves.csv and curves.png (mean +- std over seeds per condition)."""
+  """Writes curves.csv and curves.png (mean +- std over seeds per condition), each to a
+  temporary file first and renamed over the old one, so that a write cut short (a full disk, a
+  kill) leaves the previous file whole."""
   df = pd.DataFrame(rows)
   if jax.process_index() == 0:               # one writer when a sweep spans several hosts
-    df.to_csv(os.path.join(run_dir, "curves.csv"), index=False)
-    plot_curves(df, os.path.join(run_dir, "curves.png"), title)
+    _replace(os.path.join(run_dir, "curves.csv"), lambda f: df.to_csv(f, index=False), "w")
+    _replace(os.path.join(run_dir, "curves.png"), lambda f: plot_curves(df, f, title), "wb")
   return df
 
 
-def plot_curves(df, path: str, title: str = ""):
+def _replace(path: str, write, mode: str):
+  """``write(file)`` into ``path + ".tmp"``, flushed to disk, then renamed onto ``path``; the
+  temporary file is removed when the write fails."""
+  tmp = path + ".tmp"
+  try:
+    text = dict(encoding="utf-8", newline="") if "b" not in mode else {}
+    with open(tmp, mode, **text) as f:
+      write(f)
+      f.flush()
+      os.fsync(f.fileno())
+    os.replace(tmp, path)
+  except BaseException:
+    if os.path.exists(tmp):
+      os.remove(tmp)
+    raise
+
+
+def plot_curves(df, path, title: str = ""):
   fig = Figure(figsize=(6.4, 4.2))       # no pyplot: the caller's backend is left alone
   ax = fig.subplots()
   for cond, g in df.groupby("condition", sort=False):
@@ -52,4 +71,4 @@ def plot_curves(df, path: str, title: str = ""):
   ax.grid(alpha=0.3)
   ax.legend(fontsize=8)
   fig.tight_layout()
-  fig.savefig(path, dpi=120)
+  fig.savefig(path, dpi=120, format="png")   # path: a file name or a binary file
