@@ -69,7 +69,8 @@ def get_program(env, env_kwargs: dict | None, config: TD3Config,
          json.dumps(specs, sort_keys=True), representation, tuple(d.id for d in devices))
   if key not in _PROGRAMS:
     env_obj = make_env(env, env_kwargs) if isinstance(env, str) else env
-    phi = (pretrained_representation(representation, None if isinstance(env, str) else env)
+    phi = (pretrained_representation(representation, None if isinstance(env, str) else env,
+                                     for_env=env_obj, for_config=config, label=env_label(env))
            if representation else None)
     cur = {k: curriculum_lib.parse(v) for k, v in specs.items()} or None
     if cur:
@@ -79,11 +80,33 @@ def get_program(env, env_kwargs: dict | None, config: TD3Config,
   return _PROGRAMS[key]
 
 
-def pretrained_representation(canonical: str, env=None):
+def pretrained_representation(canonical: str, env=None, for_env=None, for_config=None,
+                              label=None):
   """The frozen representation phi(obs) of ``ABS_RUN_DIR:SEED@STEP`` (resolve_representation's
-  form); ``env``: the Env object that run trained on, if it was not a robot name."""
+  form); ``env``: the Env object that run trained on, if it was not a robot name. With
+  ``for_env`` / ``for_config`` / ``label`` (the new run's env object, TD3Config and robot), a
+  source that cannot feed that run is refused in one line: another robot, another observation
+  size (other observation factors), an actor with inputs of its own (phase, representation).
+  The new agent's hidden sizes are its own: its first layer reads phi's features."""
   run_dir, seed, step = split_resolved(canonical)
+  if label is not None:
+    with open(os.path.join(run_dir, "config.json")) as f:
+      src_robot = json.load(f)["robot"]
+    if src_robot != label:
+      raise ValueError(f"representation {canonical}: that run trained {src_robot}, this run "
+                       f"trains {label}; use a run of the same robot")
   td3, agent, record = load_policies(run_dir, step, env)
+  if td3.nets.extra_dims or td3.nets.representation is not None:
+    raise ValueError(f"representation {canonical}: that run's actor reads "
+                     f"{'phase inputs' if td3.nets.extra_dims else 'a representation'} of its "
+                     "own; use a run trained on the plain observation")
+  if for_env is not None:
+    need = for_env.observation_size - (for_config.extra_dims if for_config else 0)
+    if td3.nets.obs_size != need:
+      raise ValueError(f"representation {canonical}: that run's actor reads "
+                       f"{td3.nets.obs_size}-d observations (env options "
+                       f"{record['env_kwargs'] or 'none'}), this run's are {need}-d; use the "
+                       "same observation options as that run")
   seeds = list(record["seeds"])
   actor = jax.tree.map(lambda x: np.asarray(x)[0, seeds.index(seed)], agent.actor)
   return frozen_representation(td3.nets, actor)

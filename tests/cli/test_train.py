@@ -7,6 +7,7 @@ import dataclasses
 import json
 import os
 import re
+import types
 
 import jax
 import numpy as np
@@ -15,6 +16,7 @@ import pytest
 
 from envdesign_jax import run
 from envdesign_jax.cli import train as cli
+from envdesign_jax.run.programs import pretrained_representation
 from envdesign_jax.td3 import TD3Config
 from tests.helpers.runs import CLI_ARGS, POINT_MASS
 from tests.helpers.toy_envs import make_toy
@@ -31,9 +33,10 @@ def test_cli_trains_and_the_run_evaluates(tmp_path, capsys):
   assert np.all(np.isfinite(df.test_return)) and np.all(df.test_length == 50)
 
 
-def test_representation_from_a_run_folder(tmp_path):
-  """--representation RUN_DIR:SEED trains a new agent on the frozen actor of a trained run; the
-  run records the source pinned to its checkpoint, and a bad seed is named."""
+def test_representation_from_a_run_folder(tmp_path, capsys):
+  """--representation RUN_DIR:SEED trains a new agent on the frozen actor of a trained run (with
+  hidden sizes of its own); the run records the source pinned to its checkpoint; a bad seed,
+  another robot and another observation size are refused in one line."""
   base = ["--steps", "400", "--start-steps", "100", "--eval-every", "200", "--eval-episodes",
           "2", "--hidden", "8", "--jax-cache", ""]
   src = str(tmp_path / "src")
@@ -51,6 +54,17 @@ def test_representation_from_a_run_folder(tmp_path):
   assert prog.td3.nets.init(jax.random.PRNGKey(0))[0]["params"]["Dense_0"]["kernel"].shape[0] == 8
   assert cli.main(base + ["--seeds", "1", "--run-dir", str(tmp_path / "bad"),
                           "--representation", f"{src}:5"], env=POINT_MASS) == 2
+  capsys.readouterr()
+  assert cli.main(base + ["--seeds", "1", "--run-dir", str(tmp_path / "other"),
+                          "--representation", src], env=make_toy("chain")) == 2
+  err = capsys.readouterr().err.strip().splitlines()
+  assert len(err) == 1 and "that run trained PointMass, this run trains DiscountedChain" in err[0]
+  assert not (tmp_path / "other").exists()
+  with pytest.raises(ValueError, match=r"reads 2-d observations .*this run's are 3-d"):
+    pretrained_representation(record["representation"], POINT_MASS, label="PointMass",
+                              for_env=types.SimpleNamespace(observation_size=3))
+  assert cli.main(base + ["--seeds", "1", "--run-dir", str(tmp_path / "wide"), "--no-checkpoint",
+                          "--hidden", "16,16", "--representation", src], env=POINT_MASS) == 0
 
 
 def test_curriculum_from_the_command_line(tmp_path):
