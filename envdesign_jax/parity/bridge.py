@@ -215,6 +215,34 @@ def foot_floor_distance(env) -> np.ndarray:
   return np.array(out)
 
 
+def limit_push_speed(env, joint: str, violation: float) -> tuple[float, float]:
+  """(joint speed, violation / h) after one zero-torque substep (h = control dt / 4) of the
+  original's robot in the air (raised 2 m), every other joint at 0 or, where 0 is outside its
+  range, at the nearest limit, and ``joint`` ``violation`` rad beyond its upper limit (< 0:
+  below its lower limit). Bullet's joint-limit rule (PARITY.md note H) is their ratio. The env's
+  timestep is restored after."""
+  p, lay = env._p, layout(env)
+  j = lay.names.index(joint)
+  s = zero_state(env)
+  for i, ji in enumerate(lay.joints):
+    lo, hi = p.getJointInfo(lay.body, ji)[8:10]
+    if lo <= hi:                                   # limited (Bullet marks none as lo > hi)
+      s.q[i] = min(max(0.0, lo), hi)
+  lo, hi = p.getJointInfo(lay.body, lay.joints[j])[8:10]
+  if lay.floating:
+    s.base_pos = s.base_pos + np.array([0.0, 0.0, 2.0])
+  else:
+    s.q[1] += 2.0                                  # the planar robots' root z slider
+  s.q[j] = hi + violation if violation > 0 else lo + violation
+  set_state(env, s)
+  env.robot.apply_action(np.zeros(len(env.robot.ordered_joints)))
+  dt = p.getPhysicsEngineParameters()["fixedTimeStep"]
+  p.setPhysicsEngineParameter(fixedTimeStep=dt / 4, numSubSteps=1)
+  p.stepSimulation()
+  p.setPhysicsEngineParameter(fixedTimeStep=dt, numSubSteps=4)
+  return p.getJointState(lay.body, lay.joints[j])[1], -violation / (dt / 4)
+
+
 @dataclasses.dataclass
 class BulletTransition:
   """One recorded step of the original: the state before, the action, the state after."""
