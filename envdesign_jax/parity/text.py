@@ -164,16 +164,70 @@ vs 0.205 in this report), so "any of them flagged" is 0.053 of the steps rarer a
 is -0.677 vs -0.572 (0.105, against the 0.1 that 0.05 of the steps would give): the same
 contact-dynamics difference (the port's links leave the floor more often), not the rule.
 
-**H. Zero action from q = 0, and the Humanoid's joint-limit and electricity costs.**
+**H. Zero action from q = 0, and the Humanoid's joint-limit and electricity costs (issue 11
+item 4).** Measured at commit 354eb58 on the CPU with `PYTHONPATH=. python
+tools/zero_pose_fall.py --robot R [--joint J] [--episodes 100] [--limit-rule]` (R = hopper,
+walker2d, humanoid); the table rows above are from the last full generation.
 The row "zero action from q = 0: fall step" (every joint and speed 0, the pose the assets are
-built at) is reported, not asserted: Hopper 45 (Bullet) vs 111 (port) env steps; the other robots'
-values are in their tables (the issue saw Walker2D 58 vs 88, Humanoid 25 vs 46). From this pose
-both engines' planar robots are balanced on a symmetric contact and fall only once round-off or
-the first contact breaks the symmetry, so the fall step measures how each engine breaks it, not
-the dynamics the agent sees (from the reset distribution, the asserted "zero action: fall step"
-row agrees: Hopper 57 vs 57). Not yet isolated (issue 11, item 4, open): whether Bullet's first
-contact (sequential impulses, ERP 0.9, 1 mm margin, several manifold points on the capsule foot
-resolved one after another) tilts the robot where MuJoCo's simultaneous soft contact does not.
-The Humanoid's joints_at_limit (+20 %) and electricity (+6 %) gaps under random actions were not
-investigated in this round (issue 11, item 4, open).
+built at) is reported, not asserted: the fall step from this pose measures how each engine
+breaks a balance (an unstable equilibrium that grows a small asymmetry), not the dynamics the
+agent sees (from the reset distribution the asserted "zero action: fall step" rows agree, e.g.
+Hopper 57 vs 57). What breaks it, traced step by step in both engines:
+- **Hopper (Bullet 45, port 111): the landing impulse.** Both robots fall freely for 5 steps
+  (torso heights equal to 1e-5 m) and land flat on the foot in step 6. Bullet's capsule-plane
+  pass adds one manifold point at a time: in the substep before touching it holds only the heel
+  (x = -0.13 m along the foot, 1.5 mm above the floor, a speculative contact that already takes
+  723 N), the toe (x = +0.26) comes one substep later (then both take about 2 kN) and is dropped
+  again after the next one (the toe lifts 5 mm in step 7; substep by substep in part 2 of the
+  tool). The first impulse is the heel's alone; MuJoCo's capsule-plane contact has both ends from
+  the same substep, solved together. After step 6 Bullet's torso pitch is 1.6e-3 rad (foot joint 8.7e-3), the port's 3e-7 rad. From there the
+  tilt grows (the port's doubles every ~6 steps, 7 /s), and from the same state the engines fall
+  together: the port started from Bullet's own state after step 6 falls at step 46 (Bullet
+  45), and from Bullet's state after steps 8, 10, 14, 21 or 31 also at 46 (after steps 1, 2 or
+  5, before the landing, at 102-111); Bullet started from the port's post-landing state falls
+  at 61-94 (its own contacts keep adding asymmetry). Perturbing the port instead (thigh +-1e-7 to 1e-2 rad before the drop) gives 68 to
+  145 steps or no fall, Bullet 46 to 54: the port's fall step is set by its tiny, erratic
+  post-landing asymmetry, Bullet's by its one-sided landing impulse.
+- **Walker2D (58 vs 88): the same, between the feet.** In the substep before touching, the
+  two heels (one manifold point each, 1.5 mm above the floor) are solved one after the other:
+  the right foot's takes 2662 N, the left foot's 0; from step 7 the right heel carries the
+  whole weight (211 N) and the left foot nothing. The port from Bullet's state after step 6
+  falls at 68, after step 8 at 62, 10 at 60, 14 at 59, 21 or 31 at 57 (from before the landing,
+  after steps 1, 2 or 5, at 98-103): the landing and Bullet's one-sided contacts of the next
+  ~8 steps make the difference.
+- **Humanoid (25 vs 46): the joint-limit model, a real port difference.** The knees' range
+  ends at -2 deg (-0.0349 rad), so q = 0 is 0.0349 rad beyond it. Bullet pushes a joint back
+  into its range when it is at most 0.04 rad beyond: with the robot in the air and one substep
+  of zero torque (`bridge.limit_push_speed`, tests/parity/test_limit_rule.py), the joint's speed
+  after it is 0.200 x r / h (r the violation, h = 0.0165/4) for r = 0.01 to 0.039 rad on the
+  Humanoid's knee and the Ant's ankle (0.182 and 0.188 on the Hopper's and Walker2D's thighs
+  above their upper limit), and nothing for r >= 0.041
+  rad (the Ant's ankles, 0.52 rad outside their range at q = 0, stay there, as the assets'
+  comment says). So Bullet's knees start bending at 1.69 rad/s in the first substep of the fall
+  and keep bending (-0.33 rad at step 12), while the port's limit (solreflimit 0 -200: damping,
+  no position correction) leaves them at 1e-10 rad. The port started from Bullet's state after
+  step 1 falls at 25, as Bullet. With Bullet's rule emulated in the port (the tool's
+  `--limit-rule`: a limited hinge 0 < r <= 0.04 rad beyond its range gets the direct-form limit
+  solref (-0.2 / h^2, -1 / h), which sets its speed to 0.2 r / h back into the range in one
+  substep; deeper violations keep (0, -200)) the port falls at 25 too, and the two engines fall
+  at 25 from each other's states after any of the first 21 steps.
+- **The Humanoid's costs under random actions** (100 episodes from the original's resets, at
+  most 60 steps, the same action sequences in each engine; about 1950 steps each):
+  joints_at_limit per step Bullet -0.2235, port -0.2401 (+7 %; sd of each mean 0.0034 counting
+  steps as independent); electricity -3.198 vs -3.319 (+4 %, sd 0.03); joint-steps beyond a
+  limit 0.120 vs 0.133, by 0.036 vs 0.047 rad (mean). (The issue's +20 % and +6 % came from
+  another, smaller sample.) From the
+  same states (200 synced steps of a Bullet random-action run, one step each with the recorded
+  action): joints_at_limit -0.2105 vs -0.2255 (+7 %), electricity -3.205 vs -3.168 (-1 %). So
+  the limit model explains the joints_at_limit gap: with the emulated rule the synced gap is
+  +1.7 % (-0.2140) and the episodes' -6 % (-0.2106; beyond a limit 0.115 of the joint-steps, by
+  0.039 rad). The electricity gap is not in the step (-1 % from the same states) but in the
+  states the port's episodes visit, and the limit rule leaves it as it is (-3.328 with the
+  emulated rule): presumably the contact dynamics of note D (not isolated further).
+Not changed in the port: Bullet's rule would be a per-substep, state-dependent limit solref
+(as the emulation does it) that changes the dynamics of every robot wherever a joint is within
+0.04 rad beyond a limit, so every check-6 row of all five robots would have to be regenerated,
+and the learning results redone; that did not fit this round (issue 11 item 4 stays open for
+it). The assets' comment "Bullet's multibody joint limit has no position correction" holds only
+for violations deeper than 0.04 rad.
 """  # noqa: E501  (PARITY.md's prose, kept line for line)
