@@ -7,7 +7,8 @@ rule (issue 11 item 4; PARITY.md note H).
 
 1. Zero action from q = 0 (every joint and speed 0, as check 6's row): the fall step in each
    engine, then the port started from Bullet's own state after k steps (does the port fall when
-   Bullet does once it has Bullet's state?), and Bullet started from the port's state.
+   Bullet does once it has Bullet's state?), and Bullet started from the port's state; and both
+   engines from q = 0 with the first actuated joint moved by a small eps.
 2. Bullet's contacts in the first steps on the floor (getContactPoints per substep: the points
    of the robot's links, their normal and lateral forces).
 3. Bullet's joint-limit rule: one joint (``--joint``) put beyond its limit by a given violation,
@@ -87,6 +88,15 @@ def zero_pose(env, pr, nact, steps=300):
     f = bullet_run(env, s, steps, nact)[1]
     print(f"   after step {k:2d}: the port from Bullet's state falls at {fm}; Bullet from the "
           f"port's state at {None if f is None else k + f}")
+  eps = (1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, -1e-6, -1e-4, -1e-3)
+  j = O.layout(env).actuated[0]
+  starts = [z0.copy() for _ in eps]
+  for s, e in zip(starts, eps):
+    s.q[j] += e
+  pe = port_steps(pr, starts, np.zeros((len(eps), steps, nact)))
+  print("   the first actuated joint moved by eps at q = 0: fall steps (eps: Bullet, port) " +
+        ", ".join(f"{e:+.0e}: {bullet_run(env, s, steps, nact)[1]}, "
+                  f"{fall_step(pe['terminated'][i])}" for i, (e, s) in enumerate(zip(eps, starts))))
   return z0
 
 

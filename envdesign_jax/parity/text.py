@@ -185,8 +185,8 @@ Hopper 57 vs 57). What breaks it, traced step by step in both engines:
   together: the port started from Bullet's own state after step 6 falls at step 46 (Bullet
   45), and from Bullet's state after steps 8, 10, 14, 21 or 31 also at 46 (after steps 1, 2 or
   5, before the landing, at 102-111); Bullet started from the port's post-landing state falls
-  at 61-94 (its own contacts keep adding asymmetry). Perturbing the port instead (thigh +-1e-7 to 1e-2 rad before the drop) gives 68 to
-  145 steps or no fall, Bullet 46 to 54: the port's fall step is set by its tiny, erratic
+  at 61-94 (its own contacts keep adding asymmetry).
+  Moving the thigh by +-1e-7 to 1e-2 rad at q = 0 gives falls at 68 to 200 steps in the port, 46 to 54 in Bullet (35 at +1e-2): the port's fall step is set by its tiny, erratic
   post-landing asymmetry, Bullet's by its one-sided landing impulse.
 - **Walker2D (58 vs 88): the same, between the feet.** In the substep before touching, the
   two heels (one manifold point each, 1.5 mm above the floor) are solved one after the other:
