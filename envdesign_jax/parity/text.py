@@ -174,20 +174,21 @@ breaks a balance (an unstable equilibrium that grows a small asymmetry), not the
 agent sees (from the reset distribution the asserted "zero action: fall step" rows agree, e.g.
 Hopper 57 vs 57). What breaks it, traced step by step in both engines:
 - **Hopper (Bullet 45, port 111): the landing impulse.** Both robots fall freely for 5 steps
-  (torso heights equal to 1e-5 m) and land flat on the foot in step 6. Bullet's capsule-plane
-  pass adds one manifold point at a time: in the substep before touching it holds only the heel
-  (x = -0.13 m along the foot, 1.5 mm above the floor, a speculative contact that already takes
-  723 N), the toe (x = +0.26) comes one substep later (then both take about 2 kN) and is dropped
-  again after the next one (the toe lifts 5 mm in step 7; substep by substep in part 2 of the
-  tool). The first impulse is the heel's alone; MuJoCo's capsule-plane contact has both ends from
-  the same substep, solved together. After step 6 Bullet's torso pitch is 1.6e-3 rad (foot joint 8.7e-3), the port's 3e-7 rad. From there the
-  tilt grows (the port's doubles every ~6 steps, 7 /s), and from the same state the engines fall
-  together: the port started from Bullet's own state after step 6 falls at step 46 (Bullet
-  45), and from Bullet's state after steps 8, 10, 14, 21 or 31 also at 46 (after steps 1, 2 or
-  5, before the landing, at 102-111); Bullet started from the port's post-landing state falls
-  at 61-94 (its own contacts keep adding asymmetry).
-  Moving the thigh by +-1e-7 to 1e-2 rad at q = 0 gives falls at 68 to 200 steps in the port, 46 to 54 in Bullet (35 at +1e-2): the port's fall step is set by its tiny, erratic
-  post-landing asymmetry, Bullet's by its one-sided landing impulse.
+  (torso heights equal to 1e-5 m) and land flat on the foot in step 6. Bullet's capsule-plane pass
+  adds one manifold point at a time: in the substep before touching it holds only the heel (x =
+  -0.13 m along the foot, 1.5 mm above the floor, a speculative contact that already takes 723 N),
+  the toe (x = +0.26) comes one substep later (then both take about 2 kN) and is dropped again
+  after the next one (the toe lifts 5 mm in step 7; substep by substep in part 2 of the tool). The
+  first impulse is the heel's alone; MuJoCo's capsule-plane contact has both ends from the same
+  substep, solved together. After step 6 Bullet's torso pitch is 1.6e-3 rad (foot joint 8.7e-3),
+  the port's 3e-7 rad. From there the tilt grows (the port's doubles every ~6 steps, 7 /s), and
+  from the same state the engines fall together: the port started from Bullet's own state after
+  step 6 falls at step 46 (Bullet 45), and from Bullet's state after steps 8, 10, 14, 21 or 31
+  also at 46 (after steps 1, 2 or 5, before the landing, at 102-111); Bullet started from the
+  port's post-landing state falls at 61-94 (its own contacts keep adding asymmetry). Moving the
+  thigh by +-1e-7 to 1e-2 rad at q = 0 gives falls at 68 to 200 steps in the port, 46 to 54 in
+  Bullet (35 at +1e-2): the port's fall step is set by its tiny, erratic post-landing asymmetry,
+  Bullet's by its one-sided landing impulse.
 - **Walker2D (58 vs 88): the same, between the feet.** In the substep before touching, the
   two heels (one manifold point each, 1.5 mm above the floor) are solved one after the other:
   the right foot's takes 2662 N, the left foot's 0; from step 7 the right heel carries the
