@@ -27,7 +27,10 @@ def test_cli_trains_and_the_run_evaluates(tmp_path, capsys):
   argv = CLI_ARGS + ["--seeds", "2", "--condition", "action_scale=1.0", "--condition",
                      "action_scale=0.5", "--segment-evals", "1", "--run-dir", run_dir]
   assert cli.main(argv, env=POINT_MASS) == 0
-  assert "final test return" in capsys.readouterr().out
+  out = capsys.readouterr().out
+  assert "final test return" in out
+  # a line says that the compile is under way before it starts (issue 12)
+  assert -1 < out.find("compiling the training program") < out.find("training program compiled")
   df = run.evaluate_run(run_dir, n_episodes=3, env=POINT_MASS, action_scale=0.25)
   assert len(df) == 4 and set(df.seed) == {0, 1}
   assert np.all(np.isfinite(df.test_return)) and np.all(df.test_length == 50)
