@@ -62,19 +62,39 @@ def episodes_frame(rows: list[dict]) -> pd.DataFrame:
 
 def write_curves(run_dir: str, rows: list[dict], title: str = ""):
   """Writes curves.csv, episodes.csv, curves.png, summary.csv and summary.md; returns the curves
-  frame."""
+  frame. curves.csv, episodes.csv and curves.png are each written to a temporary file first and
+  renamed over the old one, so that a write cut short (a full disk, a kill) leaves the previous
+  file whole."""
   df = curves_frame(rows)
   if jax.process_index() == 0:               # one writer when a sweep spans several hosts
-    df.to_csv(os.path.join(run_dir, "curves.csv"), index=False)
+    _replace(os.path.join(run_dir, "curves.csv"), lambda f: df.to_csv(f, index=False), "w")
     episodes = episodes_frame(rows)
     if len(episodes):
-      episodes.to_csv(os.path.join(run_dir, "episodes.csv"), index=False)
-    plot_curves(df, os.path.join(run_dir, "curves.png"), title)
+      _replace(os.path.join(run_dir, "episodes.csv"),
+               lambda f: episodes.to_csv(f, index=False), "w")
+    _replace(os.path.join(run_dir, "curves.png"), lambda f: plot_curves(df, f, title), "wb")
     write_summary(run_dir, df)
   return df
 
 
-def plot_curves(df, path: str, title: str = ""):
+def _replace(path: str, write, mode: str):
+  """``write(file)`` into ``path + ".tmp"``, flushed to disk, then renamed onto ``path``; the
+  temporary file is removed when the write fails."""
+  tmp = path + ".tmp"
+  try:
+    text = dict(encoding="utf-8", newline="") if "b" not in mode else {}
+    with open(tmp, mode, **text) as f:
+      write(f)
+      f.flush()
+      os.fsync(f.fileno())
+    os.replace(tmp, path)
+  except BaseException:
+    if os.path.exists(tmp):
+      os.remove(tmp)
+    raise
+
+
+def plot_curves(df, path, title: str = ""):
   """curves.png: per condition the mean test return over seeds with its 95 % percentile-bootstrap
   band (stats.curve_band); with several conditions a second panel gives each one's interquartile
   mean of the seeds' final returns with its 95 % interval (stats.iqm_ci)."""
@@ -106,4 +126,4 @@ def plot_curves(df, path: str, title: str = ""):
     ax2.set_xlabel("IQM of final return (95 % CI)")
     ax2.grid(alpha=0.3, axis="x")
   fig.tight_layout()
-  fig.savefig(path, dpi=120)
+  fig.savefig(path, dpi=120, format="png")   # path: a file name or a binary file
