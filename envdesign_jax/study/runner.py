@@ -112,13 +112,33 @@ def _resolve(entries, sections, s: Settings):
                      s.config)
 
 
+def _cached_rows(old: pd.DataFrame, robot: str, folder: str, conditions, want: int):
+  """The cached generalisation rows of ``conditions`` of ``robot`` tested from run folder
+  ``folder`` (a basename: it hashes the config, budget and seeds), or None unless all ``want``
+  are there (a cache written before the folder column, or by another budget, is redone)."""
+  if not len(old) or "folder" not in old.columns:
+    return None
+  have = old[(old.robot == robot) & (old.folder == folder) & old.condition.isin(conditions)]
+  return have if len(have) == want else None
+
+
+def _merge_rows(old: pd.DataFrame, new: pd.DataFrame, robots) -> pd.DataFrame:
+  """``new`` (this call's rows) with the rows of ``old`` of robots this call did not handle (the
+  GPU launcher runs one process per robot into the same --out)."""
+  keep = old[~old.robot.isin(list(robots))] if len(old) and "robot" in old.columns else old
+  return pd.concat([keep, new], ignore_index=True) if len(keep) else new
+
+
 def _generalisation(sec: Section, entries, s: Settings) -> pd.DataFrame | None:
   """Every finished kappa policy tested on every kappa of the section (one program per folder);
-  cached in <section>/generalisation.csv and redone only when rows are missing."""
+  cached in <section>/generalisation.csv (rows keyed by robot, run folder and condition) and
+  redone only when rows are missing. Returns this call's robots' rows; the file keeps those of
+  the other robots too."""
   path = os.path.join(s.out, sec.name, "generalisation.csv")
   old = pd.read_csv(path) if os.path.isfile(path) else pd.DataFrame()
   frames = []
-  for robot in dict.fromkeys(e.robot for e in entries if e.section == sec.name):
+  robots = list(dict.fromkeys(e.robot for e in entries if e.section == sec.name))
+  for robot in robots:
     mine = [e for e in entries if e.section == sec.name and e.robot == robot and e.job]
     values = [float(e.cond.options["kappa"]) for e in mine]
     done = {}
@@ -127,10 +147,10 @@ def _generalisation(sec: Section, entries, s: Settings) -> pd.DataFrame | None:
       if f is not None and f.finished:
         done.setdefault(f.path, (f, []))[1].append(e)
     for f, es in done.values():
-      want = len(es) * len(values) * len(s.seeds)
-      have = old[(old.robot == robot) & old.condition.isin([e.cond.name for e in es])] \
-          if len(old) else old
-      if len(have) == want:
+      folder = os.path.basename(f.path)
+      have = _cached_rows(old, robot, folder, [e.cond.name for e in es],
+                          len(es) * len(values) * len(s.seeds))
+      if have is not None:
         frames.append(have)
         continue
       try:
@@ -139,7 +159,7 @@ def _generalisation(sec: Section, entries, s: Settings) -> pd.DataFrame | None:
         s.log and s.log(f"[study] generalisation of {f.path} skipped: {e}")
         continue
       names = {condition_label(dict(e.job.traced)): e.cond.name for e in es}
-      frames.append(df.assign(robot=robot, condition=df.condition.map(names),
+      frames.append(df.assign(robot=robot, folder=folder, condition=df.condition.map(names),
                               train_value=df.condition.map(
                                   {condition_label(dict(e.job.traced)):
                                    float(e.cond.options["kappa"]) for e in es})))
@@ -147,7 +167,7 @@ def _generalisation(sec: Section, entries, s: Settings) -> pd.DataFrame | None:
     return None
   out = pd.concat(frames, ignore_index=True)
   os.makedirs(os.path.dirname(path), exist_ok=True)
-  out.to_csv(path, index=False)
+  _merge_rows(old, out, robots).to_csv(path, index=False)
   return out
 
 

@@ -4,17 +4,22 @@ hand-made curves."""
 from __future__ import annotations
 
 import json
+import os
+import types
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from envdesign_jax.study import report
+from envdesign_jax.run import condition_label
+from envdesign_jax.study import SECTIONS, report, runner
 from envdesign_jax.study.generalisation import (
   generalisation_lines,
   generalisation_markdown,
   matching_vs_narrow,
 )
+from envdesign_jax.study.train import Settings
+from envdesign_jax.td3 import TD3Config
 
 STEPS = [0, 100, 200, 300, 400]
 
@@ -106,3 +111,41 @@ def test_two_seeds_give_a_gap_but_no_direction():
   line = report.finding_line(f)
   assert f["final"] == pytest.approx(10.5)
   assert "final test return +10.5, area under the curve +10.5 (too few seeds" in line
+
+
+def test_generalisation_cache_is_keyed_by_run_folder_and_keeps_other_robots(tmp_path, monkeypatch):
+  """A second study in the same --out with another budget (another run folder) is tested
+  afresh, not served the first one's rows; a call on another robot keeps hopper's rows."""
+  sec = SECTIONS["isd"]
+  s = Settings(config=TD3Config(), seeds=(0, 1), out=str(tmp_path), log=None)
+  where = {}                       # robot -> the run folder's basename locate() "finds"
+  calls = []
+  monkeypatch.setattr(runner, "locate", lambda job, out, config, seeds: types.SimpleNamespace(
+      path=str(tmp_path / "runs" / job.robot / where[job.robot]), finished=True))
+
+  def cross_test(folder, jobs, factor, values, n_episodes):
+    calls.append(os.path.basename(folder.path))
+    mark = float(len(calls))      # every test of a folder gives its own made-up return
+    return pd.DataFrame([{"condition": condition_label(dict(j.traced)), "seed": seed,
+                          "test_value": v, "test_return": mark}
+                         for v in values for j in jobs for seed in s.seeds])
+
+  monkeypatch.setattr(runner.stages, "cross_test", cross_test)
+
+  def gen(robot, folder):
+    where[robot] = folder
+    return runner._generalisation(sec, runner._plan([sec], [robot], s), s)
+
+  n_hopper = 8 * 8 * 2                            # 8 trained kappas x 8 test kappas x 2 seeds
+  first = gen("hopper", "budget300k")
+  assert calls == ["budget300k"] and len(first) == n_hopper and set(first.test_return) == {1.0}
+  again = gen("hopper", "budget300k")            # cached: nothing is tested again
+  assert calls == ["budget300k"] and set(again.test_return) == {1.0}
+  other = gen("hopper", "budget1M")              # the same conditions and row count, new folder
+  assert calls == ["budget300k", "budget1M"] and set(other.test_return) == {2.0}
+  walker = gen("walker2d", "w")
+  assert len(walker) == n_hopper and set(walker.robot) == {"walker2d"}
+  csv = pd.read_csv(tmp_path / "isd" / "generalisation.csv")
+  assert csv.groupby("robot").size().to_dict() == {"hopper": n_hopper, "walker2d": n_hopper}
+  assert set(csv[csv.robot == "hopper"].folder) == {"budget1M"}
+  assert set(csv[csv.robot == "hopper"].test_return) == {2.0}
