@@ -12,7 +12,8 @@ afresh. A call that finds the run finished writes nothing. Each record holds:
     hostname, python, platform
     git                         {"commit", "dirty", "changes", "checkout"} of the git checkout the
                                 package was imported from; all None when it is not one (an
-                                installed wheel)
+                                installed wheel), except commit, which is then
+                                $ENVDESIGN_COMMIT where that is set (COMMIT_ENV)
     packages                    versions of the packages the numbers depend on (None: absent)
     env                         XLA_FLAGS and the other JAX / XLA settings of the environment
     jax_config                  the jax.config values that change numerics or compilation
@@ -45,6 +46,9 @@ JAX_CONFIG = ("jax_enable_x64", "jax_default_matmul_precision", "jax_default_prn
 # the checkout's root: the folder that holds this package (envdesign_jax/run/ -> two up)
 SOURCE_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 _MAX_CHANGES = 20
+# the commit of the code where it runs from no git checkout: a device machine gets a copy of the
+# working tree or a wheel, and the GPU study's command passes the sha (experiments/gpu/README.md)
+COMMIT_ENV = "ENVDESIGN_COMMIT"
 
 
 def _git(root: str, *args: str) -> str:
@@ -56,8 +60,11 @@ def git_state(root: str = SOURCE_ROOT) -> dict:
   """The commit of the git checkout at ``root`` holding envdesign_jax/__init__.py as a tracked
   file, whether it is dirty (a tracked file changed, or an untracked file under envdesign_jax/)
   and the first changed paths. All None when ``root`` is no such checkout (an installed wheel;
-  a venv inside some repository, whose site-packages are not tracked) or git is missing."""
-  none = {"commit": None, "dirty": None, "changes": None, "checkout": None}
+  a venv inside some repository, whose site-packages are not tracked) or git is missing; only
+  there, commit is $ENVDESIGN_COMMIT where that is set (checkout stays None: nothing checked it).
+  A real checkout always wins over the variable."""
+  none = {"commit": os.environ.get(COMMIT_ENV) or None, "dirty": None, "changes": None,
+          "checkout": None}
   try:
     _git(root, "ls-files", "--error-unmatch", "envdesign_jax/__init__.py")
     commit = _git(root, "rev-parse", "HEAD").strip()

@@ -8,7 +8,6 @@ from __future__ import annotations
 import datetime
 import json
 import os
-import subprocess
 
 import jax
 import numpy as np
@@ -16,6 +15,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from envdesign_jax import stats
+from envdesign_jax.run import run_info
 from envdesign_jax.study.generalisation import generalisation_lines, generalisation_markdown
 
 CURVE_COLUMNS = ("seed", "env_steps", "test_return", "test_return_std", "test_length",
@@ -26,20 +26,14 @@ MIN_SEEDS = 3       # fewer seeds: a finding states the gap but no direction
 
 
 def commit() -> str:
-  """``<sha> (dirty)`` of the checkout this code runs from; $ENVDESIGN_COMMIT where there is no
-  git checkout (a device machine gets a copy of the working tree)."""
-  if os.environ.get("ENVDESIGN_COMMIT"):
-    return os.environ["ENVDESIGN_COMMIT"] + " (given by $ENVDESIGN_COMMIT)"
-  here = os.path.dirname(os.path.abspath(__file__))
-  try:
-    sha = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                         cwd=here).stdout.strip()
-    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
-                           capture_output=True, text=True, cwd=here).stdout.strip()
-  except OSError:
-    sha, dirty = "", ""
-  return (sha + (" (dirty: uncommitted changes)" if dirty else "")) if sha else \
-      "unknown (no git checkout; set $ENVDESIGN_COMMIT)"
+  """``<sha>`` (and whether dirty) of the code this runs from, as run_info.json records it
+  (run_info.git_state: the checkout the package was imported from, else $ENVDESIGN_COMMIT)."""
+  g = run_info.git_state()
+  if g["commit"] is None:
+    return f"unknown (no git checkout; set ${run_info.COMMIT_ENV})"
+  if g["checkout"] is None:
+    return f"{g['commit']} (given by ${run_info.COMMIT_ENV}; no git checkout)"
+  return g["commit"] + (" (dirty: uncommitted changes)" if g["dirty"] else "")
 
 
 def finished_curves(curves: pd.DataFrame) -> pd.DataFrame:

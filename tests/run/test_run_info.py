@@ -48,7 +48,8 @@ def test_git_state_commit_and_dirty(checkout):
   assert state["commit"] == commit and state["dirty"] is True and state["changes"] == ["README.md"]
 
 
-def test_git_state_outside_a_checkout_is_none(tmp_path, checkout):
+def test_git_state_outside_a_checkout_is_none(tmp_path, checkout, monkeypatch):
+  monkeypatch.delenv(run_info.COMMIT_ENV, raising=False)
   none = {"commit": None, "dirty": None, "changes": None, "checkout": None}
   assert run_info.git_state(str(tmp_path / "nowhere")) == none        # no such folder
   (tmp_path / "plain").mkdir()
@@ -59,6 +60,15 @@ def test_git_state_outside_a_checkout_is_none(tmp_path, checkout):
   (site / "envdesign_jax").mkdir(parents=True)
   (site / "envdesign_jax" / "__init__.py").write_text("")
   assert run_info.git_state(str(site)) == none
+
+
+def test_envdesign_commit_is_used_only_where_there_is_no_checkout(tmp_path, checkout,
+                                                                  monkeypatch):
+  monkeypatch.setenv(run_info.COMMIT_ENV, "abc123")
+  assert run_info.git_state(str(tmp_path / "nowhere")) == {
+      "commit": "abc123", "dirty": None, "changes": None, "checkout": None}
+  root, commit = checkout
+  assert run_info.git_state(str(root))["commit"] == commit            # the checkout wins
 
 
 def test_a_run_records_every_call_and_keeps_the_first(tmp_path, monkeypatch):
