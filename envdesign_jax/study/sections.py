@@ -107,7 +107,8 @@ def _torque_limits(robot, budget):
   half = budget // 2
   conds.append(Condition("torque curriculum 1.6->1",
                          curriculum={"torque_scale": f"linear:1.6:1:0:{half}"}))
-  conds.append(Condition("kappa=1", {"kappa": 1.0}))
+  # tested at kappa = 0 like the reference and the ISD curriculum: one test distribution
+  conds.append(Condition("kappa=1", {"kappa": 1.0, "eval_kappa": 0.0}))
   conds.append(Condition("ISD curriculum kappa 1->0", curriculum={"kappa": f"linear:1:0:0:{half}"}))
   return conds
 
@@ -144,7 +145,8 @@ SECTIONS = {s.name: s for s in (
             _torque_limits,
             "every torque limit times lambda; a torque-limit curriculum from 1.6 to 1 and an "
             "ISD curriculum from kappa 1 to 0 (linear over the first half of the budget), "
-            "against the fixed conditions (the paper discusses these but shows no TD3 runs)"),
+            "against the fixed conditions (the paper discusses these but shows no TD3 runs); "
+            "every policy, the fixed kappa = 1 one included, is tested at kappa = 0"),
 )}
 
 

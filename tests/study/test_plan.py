@@ -51,7 +51,10 @@ def test_one_run_asked_for_by_several_sections_is_one_job():
                             ("torque_limits", "lambda=1"), ("control_frequency", "AR=1"),
                             ("action_space", "torque")]}
   assert len(base) == 1 and base.pop().traced == ()
-  assert jobs[("isd", "kappa=1")] == jobs[("torque_limits", "kappa=1")]
+  # torque_limits' fixed kappa = 1 is tested at kappa = 0 (as its reference and the ISD
+  # curriculum are), so it is not the ISD section's kappa = 1 run (tested at kappa = 1)
+  assert jobs[("isd", "kappa=1")].traced == (("kappa", 1.0),)
+  assert jobs[("torque_limits", "kappa=1")].traced == (("eval_kappa", 0.0), ("kappa", 1.0))
   # a value that is the robot's default is dropped: Humanoid's own survival bonus is 2
   sb = SECTIONS["survival_bonus"].conditions("walker2d", 10)[1]
   assert make_job("walker2d", sb, BASE).traced == (("eval_survival_bonus", 0.0),)
@@ -63,9 +66,9 @@ def test_grouping_puts_conditions_of_one_static_config_in_one_program():
   jobs = _jobs("isd,termination,torque_limits,control_frequency", "hopper")
   groups = group_jobs(list(jobs.values()))
   sizes = [len(g) for g in groups]
-  # default: 8 kappas (kappa 0 the baseline) + infinite bootstrap + 4 other lambdas; then the
-  # two curricula and AR = 2, 3, 4 each a program of its own
-  assert sizes[0] == 8 + 1 + 4 and sorted(sizes[1:]) == [1] * 5
+  # default: 8 kappas (kappa 0 the baseline) + infinite bootstrap + 4 other lambdas + kappa 1
+  # tested at 0; then the two curricula and AR = 2, 3, 4 each a program of its own
+  assert sizes[0] == 8 + 1 + 4 + 1 and sorted(sizes[1:]) == [1] * 5
   assert groups[0][0].traced == ()                    # the baseline is condition 0
   assert {j.static_env for g in groups for j in g} == {
       (), (("action_repeat", 2),), (("action_repeat", 3),), (("action_repeat", 4),)}
