@@ -12,6 +12,7 @@ from matplotlib.figure import Figure
 
 from envdesign_jax import stats
 from envdesign_jax.run.conditions import condition_label
+from envdesign_jax.run.files import replace_file
 from envdesign_jax.run.summary import write_summary
 
 METRIC_COLUMNS = ("env_steps", "test_return", "test_return_std", "test_length", "train_return",
@@ -67,31 +68,14 @@ def write_curves(run_dir: str, rows: list[dict], title: str = ""):
   file whole."""
   df = curves_frame(rows)
   if jax.process_index() == 0:               # one writer when a sweep spans several hosts
-    _replace(os.path.join(run_dir, "curves.csv"), lambda f: df.to_csv(f, index=False), "w")
+    replace_file(os.path.join(run_dir, "curves.csv"), lambda f: df.to_csv(f, index=False), "w")
     episodes = episodes_frame(rows)
     if len(episodes):
-      _replace(os.path.join(run_dir, "episodes.csv"),
+      replace_file(os.path.join(run_dir, "episodes.csv"),
                lambda f: episodes.to_csv(f, index=False), "w")
-    _replace(os.path.join(run_dir, "curves.png"), lambda f: plot_curves(df, f, title), "wb")
+    replace_file(os.path.join(run_dir, "curves.png"), lambda f: plot_curves(df, f, title), "wb")
     write_summary(run_dir, df)
   return df
-
-
-def _replace(path: str, write, mode: str):
-  """``write(file)`` into ``path + ".tmp"``, flushed to disk, then renamed onto ``path``; the
-  temporary file is removed when the write fails."""
-  tmp = path + ".tmp"
-  try:
-    text = dict(encoding="utf-8", newline="") if "b" not in mode else {}
-    with open(tmp, mode, **text) as f:
-      write(f)
-      f.flush()
-      os.fsync(f.fileno())
-    os.replace(tmp, path)
-  except BaseException:
-    if os.path.exists(tmp):
-      os.remove(tmp)
-    raise
 
 
 def plot_curves(df, path, title: str = ""):

@@ -36,6 +36,8 @@ from typing import Any
 
 import jax
 
+from envdesign_jax.run.files import write_json
+
 FILE = "run_info.json"
 PACKAGES = ("envdesign_jax", "jax", "jaxlib", "jax-cuda12-plugin", "jax-cuda12-pjrt", "mujoco",
             "mujoco-mjx", "brax", "flax", "optax", "orbax-checkpoint", "chex", "numpy")
@@ -124,13 +126,6 @@ def read(run_dir: str) -> list[dict]:
   return records
 
 
-def _write(run_dir: str, records: list[dict]):
-  path = _path(run_dir)
-  with open(path + ".tmp", "w") as f:
-    json.dump(records, f, indent=2, default=str)
-  os.replace(path + ".tmp", path)
-
-
 def start(run_dir: str, started: float, periods_at_start: int, fresh: bool,
           log: Callable[[str], Any]):
   """Appends this call's record to run_info.json (``fresh``: a replaced run, the list restarts).
@@ -146,7 +141,7 @@ def start(run_dir: str, started: float, periods_at_start: int, fresh: bool,
       os.replace(_path(run_dir), _path(run_dir) + ".unreadable")
       log(f"warning: {_path(run_dir)} was unreadable ({type(e).__name__}: {e}); kept as "
           f"{FILE}.unreadable, a new list started")
-  _write(run_dir, records + [rec])
+  write_json(_path(run_dir), records + [rec])
 
 
 def finish(run_dir: str, periods_at_end: int):
@@ -156,4 +151,4 @@ def finish(run_dir: str, periods_at_end: int):
   records = read(run_dir)
   if records:
     records[-1].update(ended_utc=_now(), periods_at_end=int(periods_at_end))
-    _write(run_dir, records)
+    write_json(_path(run_dir), records)

@@ -16,6 +16,7 @@ from matplotlib.figure import Figure
 
 from envdesign_jax import stats
 from envdesign_jax.run import run_info
+from envdesign_jax.run.files import replace_file
 from envdesign_jax.study.generalisation import generalisation_lines, generalisation_markdown
 
 CURVE_COLUMNS = ("seed", "env_steps", "test_return", "test_return_std", "test_length",
@@ -243,8 +244,5 @@ def write_study(out: str):
     parts += [f"- {line}" for line in fj["lines"]] or ["- no finished comparison yet"]
     parts += [f"- missing: {m}" for m in fj["missing"]]
     parts.append("")
-  tmp = os.path.join(out, "STUDY.md.tmp")
   os.makedirs(out, exist_ok=True)
-  with open(tmp, "w") as f:
-    f.write("\n".join(parts))
-  os.replace(tmp, os.path.join(out, "STUDY.md"))
+  replace_file(os.path.join(out, "STUDY.md"), lambda f: f.write("\n".join(parts)))

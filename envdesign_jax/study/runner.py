@@ -11,6 +11,7 @@ import os
 import pandas as pd
 
 from envdesign_jax.run import condition_label, resolve_representation
+from envdesign_jax.run.files import write_json
 from envdesign_jax.study import report, stages
 from envdesign_jax.study.jobs import job_curves, locate, make_job
 from envdesign_jax.study.sections import BASELINE, PERIOD, Condition, Section
@@ -49,13 +50,6 @@ def _read_json(path: str) -> dict:
     return json.load(f)
 
 
-def _write_json(path: str, obj):
-  os.makedirs(os.path.dirname(path), exist_ok=True)
-  with open(path + ".tmp", "w") as f:
-    json.dump(obj, f, indent=2)
-  os.replace(path + ".tmp", path)
-
-
 def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: bool) -> dict:
   """{"folder", "seed", "period"...} of the section's trained baseline on ``robot`` (cached in
   <section>/stages.json), or {"waiting": why} while the baseline is not finished."""
@@ -79,7 +73,8 @@ def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: 
     except ValueError as e:       # e.g. a folder unpacked without its checkpoints
       return {"waiting": f"the baseline's policies cannot be read ({e})"}
     cache[robot] = info
-    _write_json(_stage_file(s, sec.name), cache)
+    os.makedirs(os.path.dirname(_stage_file(s, sec.name)), exist_ok=True)
+    write_json(_stage_file(s, sec.name), cache)
   info["path"] = folder.path
   return info
 
