@@ -10,6 +10,16 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+# the tables' conventions (run summaries, the study): a seed's final return is the mean of its
+# last LAST evaluations; intervals are LEVEL percentile-bootstrap intervals
+LAST = 3
+LEVEL = 0.95
+
+
+def format_ci(m: float, lo: float, hi: float, digits: int = 1) -> str:
+  """``m [lo, hi]`` with ``digits`` decimals (a mean and its interval in a markdown table)."""
+  return f"{m:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
 
 def _check_level(level: float):
   if not 0.0 < level < 1.0:

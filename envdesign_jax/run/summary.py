@@ -17,9 +17,8 @@ import numpy as np
 import pandas as pd
 
 from envdesign_jax import stats
+from envdesign_jax.stats import LAST, LEVEL, format_ci
 
-LAST = 3              # evaluations averaged into a seed's final return
-LEVEL = 0.95
 N_BOOT = 10000
 
 
@@ -58,10 +57,6 @@ def run_summary(curves_df, *, last=LAST, level=LEVEL, n_boot=N_BOOT) -> pd.DataF
   return tab.assign(env_steps=tab["condition"].map(last_steps))
 
 
-def _ci(v, lo, hi) -> str:
-  return f"{v:.1f} [{lo:.1f}, {hi:.1f}]"
-
-
 def summary_markdown(tab: pd.DataFrame, title: str, last=LAST, level=LEVEL, n_boot=N_BOOT) -> str:
   pct = f"{100 * level:g} %"
   lines = [f"# {title}", "",
@@ -75,9 +70,9 @@ def summary_markdown(tab: pd.DataFrame, title: str, last=LAST, level=LEVEL, n_bo
            "|---|---:|---:|---:|---:|---:|"]
   for _, r in tab.iterrows():
     lines.append(f"| {r['condition']} | {r['n_seeds']} | {r['env_steps']} | "
-                 f"{_ci(r['final'], r['final_lo'], r['final_hi'])} | "
-                 f"{_ci(r['auc'], r['auc_lo'], r['auc_hi'])} | "
-                 f"{_ci(r['iqm_final'], r['iqm_final_lo'], r['iqm_final_hi'])} |")
+                 f"{format_ci(r['final'], r['final_lo'], r['final_hi'])} | "
+                 f"{format_ci(r['auc'], r['auc_lo'], r['auc_hi'])} | "
+                 f"{format_ci(r['iqm_final'], r['iqm_final_lo'], r['iqm_final_hi'])} |")
   return "\n".join(lines) + "\n"
 
 

@@ -5,13 +5,12 @@ from __future__ import annotations
 import pandas as pd
 
 from envdesign_jax import stats
-
-LEVEL = 0.95
+from envdesign_jax.stats import LEVEL, format_ci
 
 
 def _cell(values) -> str:
   m, lo, hi = stats.bootstrap_ci(values, level=LEVEL)
-  return f"{m:.1f} [{lo:.1f}, {hi:.1f}]"
+  return format_ci(m, lo, hi)
 
 
 def matching_vs_narrow(df: pd.DataFrame, narrow: float = 0.0) -> pd.DataFrame:

@@ -17,12 +17,11 @@ from matplotlib.figure import Figure
 from envdesign_jax import stats
 from envdesign_jax.run import run_info
 from envdesign_jax.run.files import replace_file
+from envdesign_jax.stats import LAST, LEVEL, format_ci
 from envdesign_jax.study.generalisation import generalisation_lines, generalisation_markdown
 
 CURVE_COLUMNS = ("seed", "env_steps", "test_return", "test_return_std", "test_length",
                  "train_return", "condition")
-LAST = 3            # final test return: the mean of the last LAST evaluations
-LEVEL = 0.95
 MIN_SEEDS = 3       # fewer seeds: a finding states the gap but no direction
 
 
@@ -54,10 +53,6 @@ def table(curves: pd.DataFrame) -> pd.DataFrame:
   return stats.summary_table(done, by=("robot", "condition"), last=LAST, level=LEVEL)
 
 
-def _ci(m, lo, hi, digits=1) -> str:
-  return f"{m:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
-
-
 def table_markdown(t: pd.DataFrame) -> str:
   if t.empty:
     return "No condition has finished yet.\n"
@@ -65,7 +60,8 @@ def table_markdown(t: pd.DataFrame) -> str:
            f"area under the curve, mean [{LEVEL:.0%} CI] |", "|---|---|---:|---:|---:|"]
   for r in t.itertuples():
     lines.append(f"| {r.robot} | {r.condition} | {r.n_seeds} | "
-                 f"{_ci(r.final, r.final_lo, r.final_hi)} | {_ci(r.auc, r.auc_lo, r.auc_hi)} |")
+                 f"{format_ci(r.final, r.final_lo, r.final_hi)} | "
+                 f"{format_ci(r.auc, r.auc_lo, r.auc_hi)} |")
   return "\n".join(lines) + "\n"
 
 
