@@ -4,9 +4,10 @@
 # folders, STUDY.md, the run folders' curves/config/timing; no checkpoints, no replay buffers)
 # and the section READMEs, tables and figures unpacked for a quick look. Call it again within
 # the machine's idle window to keep waiting; every run stops itself before MAX_MIN minutes.
-# Checkpoints hold the networks only (--no-buffer-checkpoints, study_launch.sh: small, no replay
-# buffer), so a run cut off by MAX_MIN cannot resume: the next call (RESTART=1) trains it again
-# from zero; only finished runs are kept. Give MAX_MIN room for every run of the PLAN to finish.
+# Checkpoints hold the networks only (--no-buffer-checkpoints, study_launch.sh: small, no
+# replay buffer), so a run cut off by MAX_MIN cannot resume: the next call that trains
+# (RESTART=1) starts it from zero; only finished runs are kept. Give MAX_MIN room for every
+# run of the PLAN to finish.
 #
 #   PLAN     "robot=section,section robot=section ..." one process per item, run one after another (default below)
 #   SEEDS    seeds per condition (5)        BUDGET   env steps per run (300000)
