@@ -331,8 +331,10 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
     if jax.process_index() == 0:
       with open(os.path.join(run_dir, "config.json"), "w") as f:
         json.dump(record, f, indent=2)
+    # fresh whenever nothing was restored (--no-resume, or a folder whose earlier calls left no
+    # checkpoint): training restarts at period 0, so the earlier calls' records are not this run's
     run_info.start(run_dir, started, restored[1] if restored is not None else 0,
-                   fresh=not resume, log=run.log)
+                   fresh=restored is None, log=run.log)
     template = prog.template(keys, run.train_params)
     run.log(f"[{robot}] compiling the training program ({len(conditions)} condition(s) x "
             f"{len(seeds)} seed(s); on a CPU this takes from seconds to minutes)...")

@@ -106,3 +106,17 @@ def test_a_run_records_every_call_and_keeps_the_first(tmp_path, monkeypatch):
   assert open(path + ".unreadable").read() == "{not json"
   assert [r["periods_at_start"] for r in run_info.read(d)] == [1]
   assert any("unreadable" in line for line in logs), logs
+
+
+def test_a_run_restarted_from_nothing_starts_the_list_afresh(tmp_path):
+  """resume=True but no checkpoint to restore (an earlier checkpoint=False call): training
+  restarts at period 0, so the earlier call's record is not kept as this run's."""
+  d = str(tmp_path / "r")
+  run.train_run(POINT_MASS, RUN_CFG, run_dir=d, max_periods=1, checkpoint=False, **RUN_KW)
+  assert [r["periods_at_start"] for r in run_info.read(d)] == [0]
+  first = run_info.read(d)[0]
+  run.train_run(POINT_MASS, RUN_CFG, run_dir=d, max_periods=1, **RUN_KW)
+  records = run_info.read(d)
+  assert len(records) == 1, records
+  assert records[0]["started_utc"] >= first["started_utc"] and records[0] != first
+  assert records[0]["periods_at_start"] == 0 and records[0]["periods_at_end"] == 1
