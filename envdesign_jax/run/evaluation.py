@@ -11,6 +11,7 @@ import pandas as pd
 
 from envdesign_jax import policy as policy_lib
 from envdesign_jax.run.conditions import condition_label, condition_params
+from envdesign_jax.run.export import stale_export
 from envdesign_jax.run.programs import load_policies, make_env
 from envdesign_jax.td3 import TD3Config, run_episodes
 
@@ -18,9 +19,14 @@ from envdesign_jax.td3 import TD3Config, run_episodes
 def _policies(run_dir: str, step: int | None, env, factors: dict):
   """(env, nets, actor [C, S, ...], eval params [C], eval_max_steps, record): the exported
   policy (run_dir/policy, envdesign_jax.policy) when there is one and ``step`` is None, else
-  the checkpoint (run.programs.load_policies). ``factors`` override every condition's test-env
-  factors."""
-  if step is None and os.path.isdir(os.path.join(run_dir, policy_lib.POLICY_DIR)):
+  the checkpoint (run.programs.load_policies); a policy/ older than the latest checkpoint
+  (run.export.stale_export) is skipped with a note. ``factors`` override every condition's
+  test-env factors."""
+  exported = step is None and os.path.isdir(os.path.join(run_dir, policy_lib.POLICY_DIR))
+  why = stale_export(run_dir) if exported else None
+  if why:
+    print(f"note: {why}; evaluating the latest checkpoint instead")
+  if exported and not why:
     nets, actor, info = policy_lib.load_policies(run_dir)
     env = env if env is not None else make_env(info["robot"], info["env_kwargs"])
     values = [{**c["eval_factors"], **factors} for c in info["conditions"]]   # all test factors

@@ -64,6 +64,28 @@ def export_policy(run_dir: str, actor, record: dict, env, env_steps: int) -> str
   return out
 
 
+def stale_export(run_dir: str) -> str | None:
+  """Why ``run_dir/policy/`` is not the run's latest state (its env_steps differ from the latest
+  checkpoint's: a later call was interrupted or diverged after checkpointing), else None (also
+  when the folder has no checkpoint: the export is then all there is)."""
+  with open(os.path.join(run_dir, policy_lib.POLICY_DIR, "policy.json")) as f:
+    info = json.load(f)
+  if not os.path.isdir(os.path.join(run_dir, "checkpoints")):
+    return None
+  mngr = manager(run_dir)
+  try:
+    latest = mngr.latest_step()
+  finally:
+    mngr.close()
+  if latest is None:
+    return None
+  steps = latest * int(info["run_config"]["td3"]["eval_every"])
+  if info.get("env_steps") == steps:
+    return None
+  return (f"{run_dir}: policy/ is from env step {info.get('env_steps')}, the latest checkpoint "
+          f"from {steps}")
+
+
 def main(argv=None) -> int:
   p = argparse.ArgumentParser(prog="python -m envdesign_jax.run.export",
                               description="Export a run folder's trained actors to RUN_DIR/policy")

@@ -34,6 +34,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax.experimental import multihost_utils
 
+from envdesign_jax.policy import POLICY_DIR
 from envdesign_jax.run import run_info
 from envdesign_jax.run.checkpoint import manager, restore_latest, save_checkpoint
 from envdesign_jax.run.conditions import condition_params
@@ -243,7 +244,8 @@ def _train_periods(run: _Run, state, done: int, rows: list, segment_evals: int,
 
 
 def _export(run: _Run, state, record: dict, env, done: int):
-  """policy/ (run.export) from the final state; a run with a representation logs why not."""
+  """policy/ (run.export) from the final state; a run with a representation logs why not.
+  A fresh start (nothing restored) removes an earlier call's policy/ before training."""
   try:
     export_policy(run.run_dir, run.real(fetch(state.agent.actor)), record, env,
                   done * run.config.eval_every)
@@ -329,6 +331,8 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
       return RunResult(curves=curves_frame(rows), state=run.real(state) if n_pad else state,
                        periods_done=done, finished=True, run_dir=run_dir)
     if jax.process_index() == 0:
+      if restored is None:          # a fresh start: an earlier call's policy/ is not this run's
+        shutil.rmtree(os.path.join(run_dir, POLICY_DIR), ignore_errors=True)
       with open(os.path.join(run_dir, "config.json"), "w") as f:
         json.dump(record, f, indent=2)
     # fresh whenever nothing was restored (--no-resume, or a folder whose earlier calls left no

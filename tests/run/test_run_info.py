@@ -108,14 +108,20 @@ def test_a_run_records_every_call_and_keeps_the_first(tmp_path, monkeypatch):
   assert any("unreadable" in line for line in logs), logs
 
 
-def test_a_run_restarted_from_nothing_starts_the_list_afresh(tmp_path):
+def test_a_run_restarted_from_nothing_starts_afresh(tmp_path):
   """resume=True but no checkpoint to restore (an earlier checkpoint=False call): training
-  restarts at period 0, so the earlier call's record is not kept as this run's."""
+  restarts at period 0, so the earlier call's record is not kept as this run's, nor its
+  policy/ export."""
   d = str(tmp_path / "r")
   run.train_run(POINT_MASS, RUN_CFG, run_dir=d, max_periods=1, checkpoint=False, **RUN_KW)
   assert [r["periods_at_start"] for r in run_info.read(d)] == [0]
   first = run_info.read(d)[0]
-  run.train_run(POINT_MASS, RUN_CFG, run_dir=d, max_periods=1, **RUN_KW)
+  policy_dir = os.path.join(d, "policy")
+  assert os.path.isdir(policy_dir)                   # the first call ended normally: exported
+  seen = []                                          # is the old policy/ there while training?
+  run.train_run(POINT_MASS, RUN_CFG, run_dir=d, max_periods=1,
+                **{**RUN_KW, "progress_fn": lambda *_: seen.append(os.path.isdir(policy_dir))})
+  assert seen and not any(seen)                      # removed at the fresh start
   records = run_info.read(d)
   assert len(records) == 1, records
   assert records[0]["started_utc"] >= first["started_utc"] and records[0] != first

@@ -8,6 +8,7 @@ from __future__ import annotations
 import glob
 import json
 import os
+import shutil
 import struct
 
 import jax
@@ -161,3 +162,26 @@ def test_evaluate_through_the_export_equals_the_checkpoint(trained):
   pd.testing.assert_frame_equal(a, b)
   ep = run.evaluate_run(run_dir, n_episodes=3, env=POINT_MASS, per_episode=True)
   assert len(ep) == 2 * 2 * 3 and set(ep.columns) >= {"episode", "return", "length"}
+
+
+def test_a_stale_export_is_skipped_for_the_latest_checkpoint(trained, tmp_path, capsys):
+  """policy/ from an earlier call than the latest checkpoint (a later call interrupted or
+  diverged): evaluate_run uses the checkpoint, with a note, not the old export."""
+  run_dir = str(tmp_path / "run")
+  shutil.copytree(trained[0], run_dir)
+  pol = os.path.join(run_dir, "policy")
+  with np.load(os.path.join(pol, "actor.npz")) as z:
+    zeros = {k: np.zeros_like(z[k]) for k in z.files}    # an actor unlike the checkpoint's
+  np.savez(os.path.join(pol, "actor.npz"), **zeros)
+  with open(os.path.join(pol, "policy.json")) as f:
+    info = json.load(f)
+  n = RUN_CFG.total_steps // RUN_CFG.eval_every
+  latest = run.evaluate_run(run_dir, n_episodes=2, env=POINT_MASS, step=n)
+  # the export claims the latest env steps: it is used (so the zeroed actor shows)
+  assert not run.evaluate_run(run_dir, n_episodes=2, env=POINT_MASS).equals(latest)
+  capsys.readouterr()
+  with open(os.path.join(pol, "policy.json"), "w") as f:
+    json.dump({**info, "env_steps": RUN_CFG.eval_every}, f)
+  pd.testing.assert_frame_equal(run.evaluate_run(run_dir, n_episodes=2, env=POINT_MASS), latest)
+  out = capsys.readouterr().out
+  assert f"policy/ is from env step {RUN_CFG.eval_every}" in out and "latest checkpoint" in out
