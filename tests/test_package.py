@@ -56,7 +56,7 @@ def test_console_scripts_declared():
   assert SCRIPTS == {"envdesign-train": "envdesign_jax.cli.train:main",
                      "envdesign-eval": "envdesign_jax.cli.evaluate:main",
                      "envdesign-parity": "envdesign_jax.parity.report:main",
-                     **{k: v for k, v in SCRIPTS.items() if k == "envdesign-study"}}
+                     "envdesign-study": "envdesign_jax.study.__main__:main"}
 
 
 @pytest.mark.parametrize("script", sorted(SCRIPTS))
