@@ -32,4 +32,3 @@ try:
     import mujoco.mjx  # noqa: F401  (imported for its side effect: the notices, captured)
 finally:                     # also when the import fails: what it printed is not lost
   sys.stdout.write(_passed_on(_captured.getvalue()))
-DROPPED = [ln for ln in _captured.getvalue().splitlines() if _ABSENT_WARP.match(ln)]

@@ -83,16 +83,3 @@ class TensorBoardProgress:
     for w in self.writers.values():
       w.close()
 
-
-def chain(*fns: Callable | None) -> Callable | None:
-  """One progress_fn calling each of ``fns`` (the Nones left out) in turn."""
-  fns = [f for f in fns if f is not None]
-  if not fns:
-    return None
-  if len(fns) == 1:
-    return fns[0]
-
-  def both(env_steps, metrics):
-    for f in fns:
-      f(env_steps, metrics)
-  return both
