@@ -4,8 +4,10 @@ mean (IQM) of the seeds' final returns with its stratified-bootstrap interval (e
 
     python -m envdesign_jax.run.summary RUN_DIR [RUN_DIR ...]
 
-rewrites summary.csv and summary.md of each folder from its curves.csv; given several folders (e.g.
-one per robot) it also prints the IQM over seeds x folders per condition (the folders as tasks).
+rewrites summary.csv and summary.md of each folder from its curves.csv; given several folders of
+one robot (e.g. replicate runs) it also prints the IQM over seeds x folders per condition (the
+folders as tasks). Folders of different robots are refused: their raw returns have different
+scales, so pooling them would weigh the robots by their return scale.
 """
 from __future__ import annotations
 
@@ -98,12 +100,18 @@ def main(argv=None) -> int:
                               description=__doc__.split("\n\n")[0])
   p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR")
   a = p.parse_args(argv)
-  frames = []
+  dfs = {}
   for d in a.run_dirs:
     path = os.path.join(d, "curves.csv")
     if not os.path.isfile(path):
       p.error(f"{d}: no curves.csv (not a run folder)")
-    df = pd.read_csv(path)
+    dfs[d] = pd.read_csv(path)
+  robots = {d: sorted(set(df["robot"])) for d, df in dfs.items() if "robot" in df}
+  if len(dfs) > 1 and len({r for rs in robots.values() for r in rs}) > 1:
+    p.error(f"the folders hold different robots ({robots}): the IQM over folders would pool raw "
+            "returns of different scales; give folders of one robot")
+  frames = []
+  for d, df in dfs.items():
     write_summary(d, df)
     print(open(os.path.join(d, "summary.md")).read())
     frames.append(df.assign(folder=d))

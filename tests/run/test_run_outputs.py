@@ -185,3 +185,19 @@ def test_a_stale_export_is_skipped_for_the_latest_checkpoint(trained, tmp_path, 
   pd.testing.assert_frame_equal(run.evaluate_run(run_dir, n_episodes=2, env=POINT_MASS), latest)
   out = capsys.readouterr().out
   assert f"policy/ is from env step {RUN_CFG.eval_every}" in out and "latest checkpoint" in out
+
+
+def test_summary_refuses_folders_of_different_robots(trained, tmp_path, capsys):
+  """The IQM over folders pools raw returns: folders of two robots are refused, one line."""
+  run_dir = trained[0]
+  other = tmp_path / "other"
+  other.mkdir()
+  cur = pd.read_csv(os.path.join(run_dir, "curves.csv"))
+  cur.assign(robot="hopper").to_csv(other / "curves.csv", index=False)
+  with pytest.raises(SystemExit) as e:
+    summary.main([run_dir, str(other)])
+  assert e.value.code == 2
+  err = capsys.readouterr().err.strip().splitlines()[-1]
+  assert "different robots" in err and "hopper" in err and cur.robot.iloc[0] in err
+  assert not (other / "summary.md").exists()                 # refused before writing anything
+  assert summary.main([str(other)]) == 0                      # one folder alone: fine
