@@ -12,7 +12,7 @@ from matplotlib.figure import Figure
 
 from envdesign_jax import stats
 from envdesign_jax.run.conditions import condition_label
-from envdesign_jax.run.summary import write_summary
+from envdesign_jax.run.summary import diverged_seeds, without_diverged, write_summary
 
 METRIC_COLUMNS = ("env_steps", "test_return", "test_return_std", "test_length", "train_return",
                   "train_episodes", "critic_loss", "actor_loss")
@@ -97,8 +97,11 @@ def _replace(path: str, write, mode: str):
 def plot_curves(df, path, title: str = ""):
   """curves.png: per condition the mean test return over seeds with its 95 % percentile-bootstrap
   band (stats.curve_band); with several conditions a second panel gives each one's interquartile
-  mean of the seeds' final returns with its 95 % interval (stats.iqm_ci)."""
+  mean of the seeds' final returns with its 95 % interval (stats.iqm_ci). A diverged seed's
+  curve stops where it diverged; it is named in the legend and left out of the IQM (as in
+  run.summary)."""
   finite = df[np.isfinite(df["test_return"])]          # a diverged run's NaN evaluations
+  diverged = diverged_seeds(df)
   conds = list(dict.fromkeys(finite["condition"]))
   several = len(conds) > 1
   fig = Figure(figsize=(9.6 if several else 6.4, 4.2))   # no pyplot: the caller's backend is kept
@@ -107,7 +110,10 @@ def plot_curves(df, path, title: str = ""):
   band = stats.curve_band(finite, level=BAND_LEVEL) if len(finite) else None
   for i, cond in enumerate(conds):
     b = band[band["condition"] == cond]
-    ax.plot(b["env_steps"], b["mean"], color=f"C{i}", label=f"{cond} ({int(b['n'].max())} seeds)")
+    bad = diverged.get(cond)
+    note = f"; diverged: {' '.join(map(str, bad))}, not in the IQM" if bad else ""
+    ax.plot(b["env_steps"], b["mean"], color=f"C{i}",
+            label=f"{cond} ({int(b['n'].max())} seeds{note})")
     ax.fill_between(b["env_steps"], b["lo"], b["hi"], color=f"C{i}", alpha=0.25, linewidth=0)
   ax.set_xlabel("env steps")
   ax.set_ylabel("test return (mean of episodes)")
@@ -115,11 +121,13 @@ def plot_curves(df, path, title: str = ""):
   ax.grid(alpha=0.3)
   ax.legend(fontsize=8)
   if several:
-    finals = stats.per_seed_scores(finite)
+    finals = stats.per_seed_scores(without_diverged(df))
     ax2 = axes[1]
     for i, cond in enumerate(conds):
-      v, lo, hi = stats.iqm_ci(finals.loc[finals["condition"] == cond, "final"].to_numpy(),
-                               level=BAND_LEVEL)
+      x = finals.loc[finals["condition"] == cond, "final"].to_numpy()
+      if not len(x):                                 # every seed of it diverged
+        continue
+      v, lo, hi = stats.iqm_ci(x, level=BAND_LEVEL)
       ax2.errorbar([v], [i], xerr=[[v - lo], [hi - v]], fmt="o", color=f"C{i}", capsize=3)
     ax2.set_yticks(range(len(conds)), conds, fontsize=8)
     ax2.set_ylim(len(conds) - 0.5, -0.5)

@@ -23,6 +23,8 @@ from envdesign_jax import stats
 LAST = 3              # evaluations averaged into a seed's final return
 LEVEL = 0.95
 N_BOOT = 10000
+TABLE_COLUMNS = ["condition", "n_seeds", "final", "final_lo", "final_hi", "auc", "auc_lo", "auc_hi",
+                 "iqm_final", "iqm_final_lo", "iqm_final_hi"]
 
 
 def iqm_table(curves_df, *, by=("condition",), task: str | None = None, last=LAST, level=LEVEL,
@@ -47,17 +49,40 @@ def iqm_table(curves_df, *, by=("condition",), task: str | None = None, last=LAS
   return pd.DataFrame(rows)
 
 
+def diverged_seeds(curves_df) -> dict:
+  """{condition: [seed, ...]}: the seeds with a non-finite test return (training diverged)."""
+  bad = curves_df[~np.isfinite(curves_df["test_return"])]
+  return {c: sorted(set(g["seed"].astype(int))) for c, g in bad.groupby("condition", sort=False)}
+
+
+def without_diverged(curves_df) -> pd.DataFrame:
+  """``curves_df`` without the diverged seeds' rows: their evaluations from before they diverged
+  would score them better than they ended."""
+  bad = {(c, s) for c, seeds in diverged_seeds(curves_df).items() for s in seeds}
+  keep = [(c, int(s)) not in bad for c, s in zip(curves_df["condition"], curves_df["seed"])]
+  return curves_df[np.asarray(keep, bool)] if bad else curves_df
+
+
 def run_summary(curves_df, *, last=LAST, level=LEVEL, n_boot=N_BOOT) -> pd.DataFrame:
   """summary.csv's frame: stats.summary_table (final, AUC and their intervals) per condition,
-  with the IQM of the final returns (iqm_final, iqm_final_lo, iqm_final_hi) and the env steps of
-  the last evaluation."""
-  df = curves_df[np.isfinite(curves_df["test_return"])]
+  with the IQM of the final returns (iqm_final, iqm_final_lo, iqm_final_hi), the env steps of
+  the last finite evaluation and diverged_seeds (space-separated), which are left out of the
+  rest (a condition whose seeds all diverged: n_seeds 0, no scores)."""
+  df = without_diverged(curves_df)
+  conds = pd.DataFrame({"condition": list(dict.fromkeys(curves_df["condition"]))})
   tab = stats.summary_table(df, last=last, level=level, n_boot=n_boot)
-  iq = iqm_table(df, last=last, level=level, n_boot=n_boot).rename(
-      columns={"iqm": "iqm_final", "iqm_lo": "iqm_final_lo", "iqm_hi": "iqm_final_hi"})
-  tab = tab.merge(iq[["condition", "iqm_final", "iqm_final_lo", "iqm_final_hi"]], on="condition")
-  last_steps = df.groupby("condition", sort=False)["env_steps"].max()
-  return tab.assign(env_steps=tab["condition"].map(last_steps))
+  if len(df):
+    iq = iqm_table(df, last=last, level=level, n_boot=n_boot).rename(
+        columns={"iqm": "iqm_final", "iqm_lo": "iqm_final_lo", "iqm_hi": "iqm_final_hi"})
+    tab = tab.merge(iq[["condition", "iqm_final", "iqm_final_lo", "iqm_final_hi"]],
+                    on="condition")
+  tab = conds.merge(tab.reindex(columns=TABLE_COLUMNS), on="condition", how="left")
+  tab["n_seeds"] = tab["n_seeds"].fillna(0).astype(int)
+  finite = curves_df[np.isfinite(curves_df["test_return"])]
+  last_steps = finite.groupby("condition", sort=False)["env_steps"].max()
+  div = diverged_seeds(curves_df)
+  return tab.assign(env_steps=tab["condition"].map(last_steps),
+                    diverged_seeds=[" ".join(map(str, div.get(c, []))) for c in tab["condition"]])
 
 
 def _ci(v, lo, hi) -> str:
@@ -71,15 +96,18 @@ def summary_markdown(tab: pd.DataFrame, title: str, last=LAST, level=LEVEL, n_bo
            "over training (trapezoid over env steps / span); IQM: the interquartile mean of the "
            f"seeds' final returns. [lo, hi]: {pct} percentile-bootstrap interval over seeds "
            f"({n_boot} resamples; the IQM's stratified). Test return: the mean of the "
-           "evaluation's test episodes (each episode: episodes.csv). Made by "
-           "envdesign_jax.run.summary from curves.csv.", "",
-           "| condition | seeds | env steps | final | AUC | IQM final |",
-           "|---|---:|---:|---:|---:|---:|"]
+           "evaluation's test episodes (each episode: episodes.csv). Diverged seeds (a "
+           "non-finite test return) are listed and left out of seeds, final, AUC and IQM: their "
+           "evaluations from before they diverged would score them better than they ended. Made "
+           "by envdesign_jax.run.summary from curves.csv.", "",
+           "| condition | seeds | env steps | final | AUC | IQM final | diverged seeds |",
+           "|---|---:|---:|---:|---:|---:|---|"]
   for _, r in tab.iterrows():
     lines.append(f"| {r['condition']} | {r['n_seeds']} | {r['env_steps']} | "
                  f"{_ci(r['final'], r['final_lo'], r['final_hi'])} | "
                  f"{_ci(r['auc'], r['auc_lo'], r['auc_hi'])} | "
-                 f"{_ci(r['iqm_final'], r['iqm_final_lo'], r['iqm_final_hi'])} |")
+                 f"{_ci(r['iqm_final'], r['iqm_final_lo'], r['iqm_final_hi'])} | "
+                 f"{r['diverged_seeds'] or '-'} |")
   return "\n".join(lines) + "\n"
 
 
@@ -114,7 +142,7 @@ def main(argv=None) -> int:
   for d, df in dfs.items():
     write_summary(d, df)
     print(open(os.path.join(d, "summary.md")).read())
-    frames.append(df.assign(folder=d))
+    frames.append(without_diverged(df).assign(folder=d))
   if len(frames) > 1:
     both = pd.concat(frames, ignore_index=True)
     print(iqm_table(both, task="folder").to_string(index=False))

@@ -201,3 +201,35 @@ def test_summary_refuses_folders_of_different_robots(trained, tmp_path, capsys):
   assert "different robots" in err and "hopper" in err and cur.robot.iloc[0] in err
   assert not (other / "summary.md").exists()                 # refused before writing anything
   assert summary.main([str(other)]) == 0                      # one folder alone: fine
+
+
+def test_diverged_seeds_are_listed_and_left_out_of_the_intervals(tmp_path):
+  """A hand-made curves frame: seed 2 of "a" diverges at its last evaluation, both seeds of "c"
+  diverge; the table names them and scores only the seeds that did not diverge."""
+  steps = [0, 100, 200, 300]
+  rows = []
+  for cond, seeds in (("a", (0, 1, 2)), ("b", (0, 1)), ("c", (0, 1))):
+    for s in seeds:
+      for k, t in enumerate(steps):
+        v = 10.0 * s + k + (100 if cond == "b" else 0)
+        if (cond, s) == ("a", 2) and t == 300 or cond == "c" and t >= 200:
+          v = np.nan
+        rows.append({"robot": "toy", "condition": cond, "seed": s, "env_steps": t,
+                     "test_return": v})
+  df = pd.DataFrame(rows)
+  tab = summary.run_summary(df, n_boot=200).set_index("condition")
+  assert list(tab.index) == ["a", "b", "c"]
+  assert tab.diverged_seeds.to_dict() == {"a": "2", "b": "", "c": "0 1"}
+  assert tab.n_seeds.to_dict() == {"a": 2, "b": 2, "c": 0}
+  # a: seeds 0 and 1 only, each's last three evaluations 1, 2, 3 (+10 s): finals 2 and 12
+  assert tab.loc["a", "final"] == pytest.approx(7.0)
+  assert (tab.loc["a", "final_lo"], tab.loc["a", "final_hi"]) == pytest.approx((2.0, 12.0))
+  assert tab.loc["a", "auc"] == pytest.approx(np.mean([1.5, 11.5]))
+  assert tab.loc["b", "final"] == pytest.approx(107.0)
+  assert np.isnan(tab.loc["c", "final"]) and np.isnan(tab.loc["c", "iqm_final"])
+  assert tab.loc["a", "env_steps"] == 300 and tab.loc["c", "env_steps"] == 100
+  md = summary.summary_markdown(tab.reset_index(), "t")
+  assert "| a | 2 | 300 |" in md and md.splitlines()[-3].endswith("| 2 |")
+  assert md.splitlines()[-2].endswith("| - |") and md.splitlines()[-1].endswith("| 0 1 |")
+  curves.plot_curves(df, str(tmp_path / "c.png"))            # draws, "c" without an IQM point
+  assert os.path.getsize(tmp_path / "c.png") > 1000
