@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import sys
 
 import jax
@@ -25,10 +26,17 @@ import mujoco
 import numpy as np
 
 from envdesign_jax import policy as policy_lib
+from envdesign_jax.factors import EnvConfig, EnvParams
 from envdesign_jax.robots import get_robot
 
 CHECKER = ((0.22, 0.30, 0.40), (0.36, 0.46, 0.56))   # floor squares, 1 m
 ROBOT_RGBA = (0.88, 0.52, 0.20, 1.0)
+# options and factors the side-by-side original may differ in: the initial state is copied
+# (kappa, init_noise), the films do not show rewards (survival_bonus) nor last longer than the
+# port's episode (episode_length), and the PD gains and phase period act only with control="pd"
+# and phase=True, which are refused
+SIDE_BY_SIDE_FREE = ("kappa", "init_noise", "survival_bonus", "episode_length", "pd_kp", "pd_kd",
+                     "phase_period", "robot")
 
 
 @dataclasses.dataclass
@@ -144,6 +152,23 @@ def render_policy(run_dir: str, seed: int | None = None, condition: int | str = 
   return frames_from_qpos(info["robot"], ep.qpos, width, height), ep, info
 
 
+def check_side_by_side(info: dict):
+  """Raises a ValueError naming the first env option (info["env_kwargs"]) or test-env factor
+  (info["eval_factors"]) of a policy (policy.load_policy's info) that the default PyBullet
+  original (parity.bridge.load_original) does not have, but for SIDE_BY_SIDE_FREE."""
+  defaults = {**dataclasses.asdict(EnvConfig()),
+              **{f.name: f.default for f in dataclasses.fields(EnvParams)}}
+  for what, values in (("env option", info["env_kwargs"]), ("test factor", info["eval_factors"])):
+    for k, v in values.items():
+      d = defaults.get(k, v)
+      same = v == d or (type(v) in (int, float) and type(d) in (int, float) and
+                        math.isclose(v, d, rel_tol=1e-6))      # float32 round trips
+      if k not in SIDE_BY_SIDE_FREE and not same:
+        raise ValueError(f"--side-by-side: the policy's {what} {k}={v!r} differs from the "
+                         f"PyBullet original's {defaults[k]!r}; the original has only its "
+                         f"defaults (free: {', '.join(SIDE_BY_SIDE_FREE[:-1])})")
+
+
 def write_video(path: str, frames, fps: float):
   """An mp4 (or gif) of ``frames`` by imageio (+ imageio-ffmpeg for mp4); a .png path writes
   the middle frame."""
@@ -188,6 +213,7 @@ def main(argv=None) -> int:
                                      a.episode_seed)
     act = policy_lib.load_policy(a.run_dir, cond, a.seed)[0] if a.closed_loop else None
     if a.side_by_side:
+      check_side_by_side(info)
       # the parity bridge imports pybullet (the optional 'parity' extra): only for this option
       from envdesign_jax.parity import video
       d = camera_distance(render_model(info["robot"]))

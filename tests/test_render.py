@@ -80,3 +80,24 @@ def test_side_by_side_with_the_pybullet_original(episode):
   both = video.side_by_side([np.zeros((H, W, 3), np.uint8)] * 2, b[:3])
   assert len(both) == 3 and both[0].shape == (H, 2 * W + 8, 3)
   np.testing.assert_array_equal(both[2][:, W + 8:], b[2])
+
+
+def test_side_by_side_refuses_a_policy_unlike_the_default_original():
+  """The original is built with its defaults: a policy trained or tested with another control,
+  torque scale, observation or action repeat is refused, naming the factor; the initial state
+  (kappa, init_noise) and the reward (survival_bonus) may differ."""
+  factors = {"torque_scale": 1.0, "init_noise": 0.10000000149, "kappa": 0.5,
+             "survival_bonus": 2.0, "pd_kp": 5.0, "pd_kd": 0.5, "phase_period": 1.0}
+  render.check_side_by_side({"env_kwargs": {}, "eval_factors": factors})
+  render.check_side_by_side({"env_kwargs": {"episode_length": 200, "contacts": True},
+                             "eval_factors": {**factors, "pd_kp": 9.0}})
+  for kwargs, bad in (({"control": "pd"}, "env option control='pd'"),
+                      ({"contacts": False}, "env option contacts=False"),
+                      ({"phase": True}, "env option phase=True"),
+                      ({"joint_positions": True}, "env option joint_positions=True"),
+                      ({"action_repeat": 2}, "env option action_repeat=2"),
+                      ({"torque_scale": 0.5}, "env option torque_scale=0.5")):
+    with pytest.raises(ValueError, match=bad):
+      render.check_side_by_side({"env_kwargs": kwargs, "eval_factors": factors})
+  with pytest.raises(ValueError, match="test factor torque_scale=0.7"):
+    render.check_side_by_side({"env_kwargs": {}, "eval_factors": {**factors, "torque_scale": 0.7}})

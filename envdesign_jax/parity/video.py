@@ -31,7 +31,8 @@ def bullet_frames(robot: str, episode, width: int = 480, height: int = 360,
   Without ``act`` the original replays the port's actions (open loop: small physics differences
   grow); with ``act`` (obs -> action) the policy drives the original from its own observations
   (closed loop) for as many steps, the first action the port's, stopping where the original
-  ends the episode."""
+  ends the episode. The original has its default options and factors: check a policy's with
+  render.check_side_by_side first."""
   env = bridge.load_original(robot)
   bridge.set_state(env, from_mujoco(robot, episode.qpos[0], episode.qvel[0],
                                     like=bridge.get_state(env)), bookkeeping=False)
