@@ -15,10 +15,7 @@ import mujoco
 
 from envdesign_jax.env.locomotion import make
 from envdesign_jax.gymnasium_env import programs as P
-
-# The free camera of render(): it follows the robot's centre of mass from the side, this far (m).
-CAMERA_DISTANCE = {"hopper": 3.0, "walker2d": 3.0, "halfcheetah": 3.0, "ant": 3.5,
-                   "humanoid": 3.0}
+from envdesign_jax.render import Camera, camera_distance, render_model
 
 
 class LocomotionGymEnv(gymnasium.Env):
@@ -27,8 +24,9 @@ class LocomotionGymEnv(gymnasium.Env):
 
   reset(seed=s) draws the episode's jax key from the env's ``np_random`` (seeded by s); step
   returns (obs float32 [obs_size], reward float, terminated, truncated, info) with info the step's
-  reward terms and ``nonfinite_action``, as floats. render_mode="rgb_array" renders the port's
-  MjModel with ``mujoco.Renderer`` (a headless machine needs MUJOCO_GL=egl or osmesa set before
+  reward terms and ``nonfinite_action``, as floats. render_mode="rgb_array" draws the state as
+  envdesign_jax.render's videos do (its render_model, Camera and camera_distance) with
+  ``mujoco.Renderer`` (a headless machine needs MUJOCO_GL=egl or osmesa set before
   mujoco is first imported).
   """
 
@@ -49,8 +47,7 @@ class LocomotionGymEnv(gymnasium.Env):
     self.render_mode = render_mode
     self.width, self.height = int(width), int(height)
     self._state = None
-    self._renderer = None
-    self._mj_data = None
+    self._renderer = self._mj_data = self._camera = self._draw_model = None
 
   def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
     super().reset(seed=seed)
@@ -78,29 +75,26 @@ class LocomotionGymEnv(gymnasium.Env):
     if self._state is None:
       raise RuntimeError("call reset() before render()")
     if self._renderer is None:
-      self._renderer, self._mj_data = self._open_renderer()
-    model = self.locomotion.model
+      self._renderer, self._mj_data, self._camera = self._open_renderer()
     d = self._mj_data
-    qpos, qvel = P.fresh_copy((self._state.data.qpos, self._state.data.qvel))
-    d.qpos[:], d.qvel[:] = qpos, qvel
-    mujoco.mj_forward(model.mj, d)
-    cam = mujoco.MjvCamera()
-    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-    cam.lookat[:] = d.subtree_com[model.torso_root]     # the whole robot's centre of mass
-    cam.distance = CAMERA_DISTANCE[self.robot]
-    cam.azimuth, cam.elevation = 90.0, -15.0
-    self._renderer.update_scene(d, camera=cam)
+    d.qpos[:], d.qvel[:] = P.fresh_copy((self._state.data.qpos, self._state.data.qvel))
+    mujoco.mj_forward(self._draw_model, d)
+    self._renderer.update_scene(d, camera=self._camera.cam)
     return self._renderer.render().copy()
 
   def _open_renderer(self):
+    # envdesign_jax.render's drawing model (checkered floor, same qpos layout) and camera
+    # tracking the torso's subtree, as the videos draw the port
+    self._draw_model = render_model(self.robot)
     try:
-      renderer = mujoco.Renderer(self.locomotion.model.mj, self.height, self.width)
+      renderer = mujoco.Renderer(self._draw_model, self.height, self.width)
     except Exception as err:  # mujoco raises several kinds when no OpenGL context can be made
       raise RuntimeError(
           f"render_mode='rgb_array' needs an OpenGL context, and mujoco could not make one "
           f"({type(err).__name__}: {err}); on a machine without a display set MUJOCO_GL=egl "
           f"(or osmesa) in the environment before mujoco is first imported") from err
-    return renderer, mujoco.MjData(self.locomotion.model.mj)
+    camera = Camera(self._draw_model, distance=camera_distance(self._draw_model))
+    return renderer, mujoco.MjData(self._draw_model), camera
 
   def close(self):
     if self._renderer is not None:
