@@ -2,8 +2,9 @@
 
 The file is a JSON list with one record per ``train_run`` call that trained in the folder,
 oldest first: the first call's record is never lost when the run is resumed (a resumed call
-appends its own), and ``resume=False`` (``--no-resume``), which replaces the run, starts the list
-afresh. A call that finds the run finished writes nothing. Each record holds:
+appends its own), and a call that restores nothing (``resume=False``/``--no-resume``, which
+replaces the run, or a folder whose earlier calls left no checkpoint) starts the list afresh.
+A call that finds the run finished writes nothing. Each record holds:
 
     started_utc, ended_utc      the call's start and end (ISO 8601; ended_utc is None until the
                                 call ends without an error)
