@@ -8,6 +8,7 @@ from __future__ import annotations
 import glob
 import json
 import os
+import shutil
 import struct
 
 import jax
@@ -161,3 +162,74 @@ def test_evaluate_through_the_export_equals_the_checkpoint(trained):
   pd.testing.assert_frame_equal(a, b)
   ep = run.evaluate_run(run_dir, n_episodes=3, env=POINT_MASS, per_episode=True)
   assert len(ep) == 2 * 2 * 3 and set(ep.columns) >= {"episode", "return", "length"}
+
+
+def test_a_stale_export_is_skipped_for_the_latest_checkpoint(trained, tmp_path, capsys):
+  """policy/ from an earlier call than the latest checkpoint (a later call interrupted or
+  diverged): evaluate_run uses the checkpoint, with a note, not the old export."""
+  run_dir = str(tmp_path / "run")
+  shutil.copytree(trained[0], run_dir)
+  pol = os.path.join(run_dir, "policy")
+  with np.load(os.path.join(pol, "actor.npz")) as z:
+    zeros = {k: np.zeros_like(z[k]) for k in z.files}    # an actor unlike the checkpoint's
+  np.savez(os.path.join(pol, "actor.npz"), **zeros)
+  with open(os.path.join(pol, "policy.json")) as f:
+    info = json.load(f)
+  n = RUN_CFG.total_steps // RUN_CFG.eval_every
+  latest = run.evaluate_run(run_dir, n_episodes=2, env=POINT_MASS, step=n)
+  # the export claims the latest env steps: it is used (so the zeroed actor shows)
+  assert not run.evaluate_run(run_dir, n_episodes=2, env=POINT_MASS).equals(latest)
+  capsys.readouterr()
+  with open(os.path.join(pol, "policy.json"), "w") as f:
+    json.dump({**info, "env_steps": RUN_CFG.eval_every}, f)
+  pd.testing.assert_frame_equal(run.evaluate_run(run_dir, n_episodes=2, env=POINT_MASS), latest)
+  out = capsys.readouterr().out
+  assert f"policy/ is from env step {RUN_CFG.eval_every}" in out and "latest checkpoint" in out
+
+
+def test_summary_refuses_folders_of_different_robots(trained, tmp_path, capsys):
+  """The IQM over folders pools raw returns: folders of two robots are refused, one line."""
+  run_dir = trained[0]
+  other = tmp_path / "other"
+  other.mkdir()
+  cur = pd.read_csv(os.path.join(run_dir, "curves.csv"))
+  cur.assign(robot="hopper").to_csv(other / "curves.csv", index=False)
+  with pytest.raises(SystemExit) as e:
+    summary.main([run_dir, str(other)])
+  assert e.value.code == 2
+  err = capsys.readouterr().err.strip().splitlines()[-1]
+  assert "different robots" in err and "hopper" in err and cur.robot.iloc[0] in err
+  assert not (other / "summary.md").exists()                 # refused before writing anything
+  assert summary.main([str(other)]) == 0                      # one folder alone: fine
+
+
+def test_diverged_seeds_are_listed_and_left_out_of_the_intervals(tmp_path):
+  """A hand-made curves frame: seed 2 of "a" diverges at its last evaluation, both seeds of "c"
+  diverge; the table names them and scores only the seeds that did not diverge."""
+  steps = [0, 100, 200, 300]
+  rows = []
+  for cond, seeds in (("a", (0, 1, 2)), ("b", (0, 1)), ("c", (0, 1))):
+    for s in seeds:
+      for k, t in enumerate(steps):
+        v = 10.0 * s + k + (100 if cond == "b" else 0)
+        if (cond, s) == ("a", 2) and t == 300 or cond == "c" and t >= 200:
+          v = np.nan
+        rows.append({"robot": "toy", "condition": cond, "seed": s, "env_steps": t,
+                     "test_return": v})
+  df = pd.DataFrame(rows)
+  tab = summary.run_summary(df, n_boot=200).set_index("condition")
+  assert list(tab.index) == ["a", "b", "c"]
+  assert tab.diverged_seeds.to_dict() == {"a": "2", "b": "", "c": "0 1"}
+  assert tab.n_seeds.to_dict() == {"a": 2, "b": 2, "c": 0}
+  # a: seeds 0 and 1 only, each's last three evaluations 1, 2, 3 (+10 s): finals 2 and 12
+  assert tab.loc["a", "final"] == pytest.approx(7.0)
+  assert (tab.loc["a", "final_lo"], tab.loc["a", "final_hi"]) == pytest.approx((2.0, 12.0))
+  assert tab.loc["a", "auc"] == pytest.approx(np.mean([1.5, 11.5]))
+  assert tab.loc["b", "final"] == pytest.approx(107.0)
+  assert np.isnan(tab.loc["c", "final"]) and np.isnan(tab.loc["c", "iqm_final"])
+  assert tab.loc["a", "env_steps"] == 300 and tab.loc["c", "env_steps"] == 100
+  md = summary.summary_markdown(tab.reset_index(), "t")
+  assert "| a | 2 | 300 |" in md and md.splitlines()[-3].endswith("| 2 |")
+  assert md.splitlines()[-2].endswith("| - |") and md.splitlines()[-1].endswith("| 0 1 |")
+  curves.plot_curves(df, str(tmp_path / "c.png"))            # draws, "c" without an IQM point
+  assert os.path.getsize(tmp_path / "c.png") > 1000
