@@ -6,15 +6,23 @@
     params_now = apply(params, cur, env_steps)                        # jittable, vmappable
 
 A schedule's values are traced leaves (they may differ across a vmapped batch of conditions);
-its kind (step or linear) is static.
+its kind (step or linear) names its text form only: both kinds evaluate by one formula (a step
+is a linear schedule with t0 = t1).
+
+A run-wide curriculum is static structure of the program (td3.make_train's ``curriculum``).
+Per-condition curricula (``Scheduled``) are data instead: the train env params together with a
+schedule per factor whose values have the condition axis, so conditions that schedule a factor
+differently, or not at all (start = end = the condition's own value), train in one program.
 """
 from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Any
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from flax import struct
 
 from envdesign_jax.factors import EnvParams, check_values
@@ -34,11 +42,11 @@ class Schedule:
   kind: str = struct.field(pytree_node=False, default="linear")
 
   def __call__(self, t):
+    # one formula for both kinds (so schedules of either kind stack into one batch): ``end``
+    # from t1 on, ``start`` before t0, the straight line in between (empty for a step)
     t = jnp.asarray(t, jnp.float32)
-    if self.kind == "step":
-      return jnp.where(t < self.t1, self.start, self.end)
     frac = jnp.clip((t - self.t0) / jnp.maximum(self.t1 - self.t0, 1e-9), 0.0, 1.0)
-    return self.start + frac * (self.end - self.start)
+    return jnp.where(t >= self.t1, self.end, self.start + frac * (self.end - self.start))
 
 
 def _f(x):
@@ -110,8 +118,33 @@ def parse(spec: str) -> Schedule:
 
 def spec(schedule: Schedule) -> str:
   """The text form of ``schedule`` (``parse(spec(s))`` equals ``s``); concrete values only."""
-  f = lambda x: repr(float(x))
+  # the shortest decimal that gives the float32 value back (1.6, not 1.600000023841858)
+  f = lambda x: repr(float(np.format_float_positional(np.float32(x), unique=True)))
   if schedule.kind == "step":
     return f"step:{f(schedule.start)}:{f(schedule.end)}:{f(schedule.t1)}"
   return (f"linear:{f(schedule.start)}:{f(schedule.end)}:{f(schedule.t0)}:"
           f"{f(schedule.t1)}")
+
+
+def constant_schedule(value) -> Schedule:
+  """``value`` at every env step (a condition that schedules nothing, beside one that does)."""
+  return Schedule(_f(value), _f(value), _f(0.0), _f(0.0), kind="linear")
+
+
+@struct.dataclass
+class Scheduled:
+  """Train env params with per-condition schedules: ``params`` (EnvParams, or a toy env's
+  params) and ``schedules`` {factor: Schedule}, every leaf possibly with a leading condition
+  axis. The TD3 program takes it in place of the train params (``at`` gives the params at an
+  env step); schedules of either kind stack, since both evaluate by one formula."""
+
+  params: Any
+  schedules: dict
+
+  def at(self, env_steps):
+    return apply(self.params, self.schedules, env_steps)
+
+
+def params_at(train_params, env_steps):
+  """The train env params at ``env_steps``: ``train_params`` itself, or a Scheduled's value."""
+  return train_params.at(env_steps) if isinstance(train_params, Scheduled) else train_params

@@ -59,3 +59,71 @@ def test_schedule_text_round_trip_and_errors():
     C.parse("step:1:0")
   with pytest.raises(ValueError, match="must be a number"):
     C.parse("step:1:zero:5")
+
+
+# -- per-condition curricula (curriculum_<factor>): schedules as data, in one program --
+
+_CFG = td3_lib.TD3Config(total_steps=800, start_steps=200, eval_every=400, eval_episodes=1,
+                         hidden_sizes=(8,), batch_size=8)
+
+
+def _periods(conditions, seeds=(0, 1)):
+  """train_return [period, condition, seed] of a one-program run of ``conditions`` on
+  ConstantReward (one-step episodes paying params.reward: the mean reward of each period)."""
+  from envdesign_jax.run.conditions import condition_params
+  from envdesign_jax.run.sharding import BatchedProgram
+  env = toy_envs.ConstantReward()
+  tp, ep, ap = condition_params(env, _CFG, None, conditions)
+  prog = BatchedProgram(td3_lib.TD3(_CFG, env))
+  state = prog.init(jnp.stack([jax.random.PRNGKey(s) for s in seeds]), tp)
+  state, _ = prog.period(state, -1, tp, ep, ap)
+  out = []
+  for p in range(_CFG.total_steps // _CFG.eval_every):
+    state, m = prog.period(state, p, tp, ep, ap)
+    out.append(np.asarray(m["train_return"]))
+  return np.stack(out), tp
+
+
+def test_conditions_with_and_without_schedules_train_in_one_program():
+  """Hand values: a fixed reward 2; a step 1 -> 3 at env step 400; a linear 1 -> 3 over env
+  steps 0..800, whose reward at step t is 1 + t / 400: period means 1 + 199.5 / 400 and
+  1 + 599.5 / 400."""
+  ret, tp = _periods([{"reward": 2.0}, {"curriculum_reward": "step:1:3:400"},
+                      {"curriculum_reward": "linear:1:3:0:800"}])
+  assert isinstance(tp, C.Scheduled)
+  want = np.array([[2.0, 1.0, 1.0 + 199.5 / 400], [2.0, 3.0, 1.0 + 599.5 / 400]])
+  np.testing.assert_allclose(ret, np.repeat(want[:, :, None], 2, axis=2), rtol=1e-5)
+
+
+def test_a_fixed_condition_is_the_same_beside_a_schedule():
+  """The constant schedule a fixed condition gets beside a curriculum changes none of its
+  numbers: condition 0's training matches the run without any schedule, bit for bit."""
+  plain, tp = _periods([{"reward": 2.0}, {"reward": 1.0}])
+  mixed, _ = _periods([{"reward": 2.0}, {"curriculum_reward": "step:1:3:400"}])
+  assert not isinstance(tp, C.Scheduled)
+  np.testing.assert_array_equal(plain[:, 0], mixed[:, 0])
+
+
+def test_schedule_keys_are_checked_in_one_line():
+  from envdesign_jax.run.conditions import condition_params
+  env = E.make("hopper")
+  for cond, msg in [({"kappa": 0.5, "curriculum_kappa": "step:1:0:10"}, "both set and scheduled"),
+                    ({"curriculum_kappa": "step:1:0"}, "curriculum_kappa: .*takes 3 numbers"),
+                    ({"curriculum_kappa": "step:5:0:10"}, "curriculum_kappa: .*start value"),
+                    ({"curriculum_kapa": "step:1:0:10"}, "unknown condition key.*curriculum_kapa")]:
+    with pytest.raises(ValueError, match=msg):
+      condition_params(env, _CFG, None, [{}, cond])
+
+
+def test_the_first_reset_uses_the_schedule_at_step_0():
+  """kappa scheduled 1 -> 0: the run's first episode starts from U(kappa lo, kappa hi) with
+  kappa 1 (joints spread over their ranges), not from the default U(-0.1, 0.1)."""
+  from envdesign_jax.run.conditions import condition_params
+  env = E.make("hopper")
+  tp, _, _ = condition_params(env, _CFG, None, [{}, {"curriculum_kappa": "step:1:0:400"}])
+  td3 = td3_lib.TD3(_CFG, env)
+  init = jax.vmap(td3.init, in_axes=(None, 0))
+  state = init(jax.random.PRNGKey(3), tp)
+  qpos = np.asarray(state.env_state.data.qpos)
+  joints = qpos[:, -3:]                 # Hopper's thigh, leg, foot
+  assert np.abs(joints[0]).max() <= 0.1 + 1e-6 and np.abs(joints[1]).max() > 0.1

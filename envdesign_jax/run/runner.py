@@ -37,7 +37,7 @@ from jax.experimental import multihost_utils
 from envdesign_jax.policy import POLICY_DIR
 from envdesign_jax.run import run_info
 from envdesign_jax.run.checkpoint import manager, restore_latest, save_checkpoint
-from envdesign_jax.run.conditions import condition_params
+from envdesign_jax.run.conditions import CURRICULUM_PREFIX, condition_params
 from envdesign_jax.run.curves import curves_frame, metrics_to_rows, write_curves
 from envdesign_jax.run.export import export_policy
 from envdesign_jax.run.folder import RunFolderLock, check_identity
@@ -107,7 +107,8 @@ def _check_args(segment_evals, seeds, curriculum, conditions, env_kwargs) -> lis
   seeds = [int(s) for s in seeds]
   if not seeds or len(set(seeds)) != len(seeds):
     raise ValueError(f"seeds must be distinct and at least one, got {seeds}")
-  clash = set(curriculum or {}) & ({k for c in conditions for k in c} | set(env_kwargs or {}))
+  set_here = {k.removeprefix(CURRICULUM_PREFIX) for c in conditions for k in c}
+  clash = set(curriculum or {}) & (set_here | set(env_kwargs or {}))
   if clash:
     raise ValueError(f"factor(s) {sorted(clash)} are both scheduled by the curriculum and set by "
                      "a condition or env option; the schedule would override them in training: "

@@ -2,8 +2,9 @@
 canonical form (values equal to the defaults dropped), so that the same run asked for by two
 sections (every section's baseline, kappa = 0, lambda = 1, AR = 1, ...) is trained once.
 
-Jobs that share a static config (robot, static env options, static TD3 fields, curriculum,
-representation) train as ONE program: run.sweep's grouping (group_conditions), one run folder
+Jobs that share a static config (robot, static env options, static TD3 fields, representation)
+train as ONE program (a curriculum is a condition's traced ``curriculum_<factor>``, so curricula
+share the program of the fixed conditions): run.sweep's grouping (group_conditions), one run folder
 per group under ``<out>/runs/<robot>/``, named by the group's static options and a hash of what
 it holds. A job is done when some finished folder there holds it (same TD3 config, seeds and
 options): rerunning trains only what is missing.
@@ -19,6 +20,7 @@ import pandas as pd
 
 from envdesign_jax.factors import EnvConfig
 from envdesign_jax.run import condition_label, curriculum_specs, group_conditions, make_env
+from envdesign_jax.run.conditions import CURRICULUM_PREFIX
 from envdesign_jax.run.sweep import STATIC_ENV_OPTIONS
 from envdesign_jax.study.sections import Condition
 from envdesign_jax.td3 import STATIC_FIELDS, TRACED_FIELDS, TD3Config
@@ -43,18 +45,18 @@ def _same(a, b) -> bool:
 @dataclasses.dataclass(frozen=True)
 class Job:
   """One condition x every seed: ``static_env``, ``static_agent``, ``traced`` and
-  ``curriculum`` are sorted (key, value) tuples; ``representation`` a resolved spec or None."""
+  are sorted (key, value) tuples (a curriculum is in ``traced``, as ``curriculum_<factor>``:
+  its schedule's text); ``representation`` a resolved spec or None."""
 
   robot: str
   static_env: tuple = ()
   static_agent: tuple = ()
   traced: tuple = ()
-  curriculum: tuple = ()
   representation: str | None = None
 
   @property
   def group_key(self):
-    return (self.robot, self.static_env, self.static_agent, self.curriculum, self.representation)
+    return (self.robot, self.static_env, self.static_agent, self.representation)
 
   def config(self, base: TD3Config) -> TD3Config:
     return dataclasses.replace(base, **dict(self.static_agent))
@@ -65,7 +67,7 @@ class Job:
     return json.loads(json.dumps({
         "robot": self.robot, "td3": self.config(base).to_dict(), "seeds": list(seeds),
         "env_kwargs": dict(self.static_env), "eval_kwargs": {},
-        "curriculum": dict(self.curriculum), "representation": self.representation}))
+        "curriculum": {}, "representation": self.representation}))
 
 
 def fit_to_repeat(base: TD3Config, repeat: int) -> dict:
@@ -108,16 +110,20 @@ def make_job(robot: str, cond: Condition, base: TD3Config) -> Job:
     static_agent.update(fit_to_repeat(dataclasses.replace(base, **static_agent),
                                       static_env["action_repeat"]))
   cur = curriculum_specs(cond.curriculum) if cond.curriculum else {}
+  clash = sorted(k for k in cur if k in traced)
+  if clash:
+    raise ValueError(f"condition {cond.name!r}: factor(s) {clash} are both set and scheduled")
+  traced.update({CURRICULUM_PREFIX + k: v for k, v in cur.items()})
   return Job(robot, tuple(sorted(static_env.items())),
              tuple(sorted((k, tuple(v) if isinstance(v, list) else v)
                           for k, v in static_agent.items())),
-             tuple(sorted(traced.items())), tuple(sorted(cur.items())), cond.representation)
+             tuple(sorted(traced.items())), cond.representation)
 
 
 def group_jobs(jobs) -> list[list[Job]]:
   """Jobs split into programs: run.sweep's grouping of their options (one static config per
-  group), with the curriculum and representation (which shape the program too) and the robot
-  apart; order of first appearance, the baseline (no traced options) first in its group."""
+  group), with the representation (which shapes the program too) and the robot apart; order of
+  first appearance, the baseline (no traced options) first in its group."""
   by_key: dict = {}
   for j in dict.fromkeys(jobs):              # distinct, in order
     by_key.setdefault(j.group_key, []).append(j)
@@ -131,14 +137,12 @@ def group_jobs(jobs) -> list[list[Job]]:
 
 
 def folder_name(group: list[Job], base: TD3Config, seeds) -> str:
-  """``<static options>[+curriculum][+representation]-<hash>``: the hash of everything that makes
+  """``<static options>[+representation]-<hash>``: the hash of everything that makes
   the folder's run (record and the conditions), so the same group always gets the same folder."""
   j = group[0]
   label = ",".join(f"{k}={'-'.join(map(str, v)) if isinstance(v, tuple) else v}"
                    for k, v in j.static_env + j.static_agent
                    if k not in ("eval_every", "start_steps", "total_steps")) or "default"
-  if j.curriculum:
-    label += "+curriculum"
   if j.representation:
     label += "+representation"
   blob = json.dumps([j.record(base, seeds), [list(x.traced) for x in group]], sort_keys=True)

@@ -59,7 +59,6 @@ def train_jobs(jobs: list[Job], s: Settings) -> dict:
       res = train_run(j0.robot, j0.config(s.config), list(s.seeds), path,
                       env_kwargs=dict(j0.static_env) or None,
                       conditions=[dict(j.traced) for j in group],
-                      curriculum=dict(j0.curriculum) or None,
                       representation=j0.representation, segment_evals=s.segment_evals,
                       max_minutes=left, checkpoint=True,
                       checkpoint_buffer=s.checkpoint_buffer, resume=bool(resume), log=log)

@@ -19,8 +19,8 @@ trains several conditions in one program::
     out.metrics["test_return"]          # [conditions, seeds, n_evals]
 
 A run is a step-0 evaluation, then ``n_periods`` evaluation periods (``eval_every`` env steps,
-then an evaluation). Inside the methods, ``tp``, ``ep`` and ``ap`` are the train env params,
-eval env params and agent params.
+then an evaluation). Inside the methods, ``tp``, ``ep`` and ``ap`` are the train env params
+(or a curriculum.Scheduled: per-condition schedules), eval env params and agent params.
 """
 from __future__ import annotations
 
@@ -101,7 +101,9 @@ class TD3:
     # {factor: curriculum.Schedule}: training env factors as functions of the env steps so far
     self.curriculum = curriculum
     self.train_params = env.default_params if train_params is None else train_params
-    self.eval_params = self.train_params if eval_params is None else eval_params
+    plain = self.train_params
+    plain = plain.params if isinstance(plain, curriculum_lib.Scheduled) else plain
+    self.eval_params = plain if eval_params is None else eval_params
     self.agent_params = agent_params(config)
     self.nets = Networks(env.observation_size, env.action_size, config.hidden_sizes,
                          config.extra_dims, representation)
@@ -127,7 +129,7 @@ class TD3:
   # -- pieces --
   def init(self, key, train_params=None) -> RunnerState:
     """A fresh run of one seed: networks, empty buffer, first env state."""
-    tp = self.train_params if train_params is None else train_params
+    tp = self._params_at(self.train_params if train_params is None else train_params, 0)
     k_net, k_env, k_run, k_eval = jax.random.split(key, 4)
     return RunnerState(
         agent=init_agent(self.nets, k_net),
@@ -160,8 +162,14 @@ class TD3:
     }
     return state.replace(eval_key=key, stats=_zero_stats()), metrics
 
+  def _params_at(self, tp, env_steps):
+    """The train env params at ``env_steps``: the run's curriculum and a Scheduled ``tp``'s
+    per-condition schedules (curriculum.Scheduled) applied."""
+    return curriculum_lib.apply(curriculum_lib.params_at(tp, env_steps), self.curriculum,
+                                env_steps)
+
   def _env_step(self, state: RunnerState, action, tp) -> RunnerState:
-    tp = curriculum_lib.apply(tp, self.curriculum, state.agent_steps * self.action_repeat)
+    tp = self._params_at(tp, state.agent_steps * self.action_repeat)
     env_state, tr = self.env.autoreset_step(tp, state.env_state, action)
     buf = buffer_lib.add(state.buffer, state.env_state.obs, action, tr.reward, tr.obs,
                          tr.terminated, tr.truncated)

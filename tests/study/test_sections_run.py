@@ -91,9 +91,22 @@ def test_a_cut_off_section_lists_what_is_missing(tmp_path, monkeypatch):
   assert "- missing: hopper time limit terminal: not started" in study
 
 
+def test_torque_limits_with_its_curricula_is_one_program(tmp_path):
+  """The curricula are traced schedules (curriculum_<factor>): the section's seven conditions,
+  curricula and fixed limits alike, train in one program and one folder."""
+  run_sections([SECTIONS["torque_limits"]], ["hopper"], _settings(tmp_path), "cmd torque_limits")
+  n = len(SECTIONS["torque_limits"].conditions("hopper", TINY.total_steps))
+  curves, _ = _check_outputs(str(tmp_path), "torque_limits", n)
+  assert curves.run_folder.nunique() == 1
+  folder = tmp_path / curves.run_folder.iloc[0]
+  conds = json.load(open(folder / "config.json"))["conditions"]
+  assert {"curriculum_torque_scale": "linear:1.6:1.0:0.0:200.0"} in conds
+  assert {"curriculum_kappa": "linear:1.0:0.0:0.0:200.0"} in conds
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["isd", "representation", "control_frequency", "action_space",
-                                  "survival_bonus", "torque_limits"])
+                                  "survival_bonus"])
 def test_section_end_to_end(name, tmp_path):
   sec = SECTIONS[name]
   # a tiny run's policy falls within a few steps, too soon for a gait period: the phase
