@@ -94,10 +94,14 @@ def cross_test(folder: Folder, jobs: list[Job], factor: str, values, n_episodes:
     return jnp.mean(ret)
 
   over_seeds = jax.vmap(one, in_axes=(0, None, None))
-  over_conds = jax.vmap(over_seeds, in_axes=(0, 0, None))
-  over_values = jax.vmap(over_conds, in_axes=(None, 0, None))
-  ret = np.asarray(jax.device_get(jax.jit(over_values)(actors, params,
-                                                       jax.random.PRNGKey(key_seed))))
+  over_conds = jax.jit(jax.vmap(over_seeds, in_axes=(0, 0, None)))
+  # one compiled program per call, run once per test value (the same key for every value):
+  # a third vmap over the values made XLA's CPU backend (jaxlib 0.10.2, fusion emitters on, as
+  # outside the tests) crash with a segmentation fault while running the program
+  key = jax.random.PRNGKey(key_seed)
+  ret = np.stack([np.asarray(jax.device_get(over_conds(actors, jax.tree.map(lambda x: x[v],
+                                                                            params), key)))
+                  for v in range(len(values))])
   rows = []
   for v, value in enumerate(values):
     for c, job in enumerate(jobs):
