@@ -44,8 +44,8 @@ def _same(a, b) -> bool:
 
 @dataclasses.dataclass(frozen=True)
 class Job:
-  """One condition x every seed: ``static_env``, ``static_agent``, ``traced`` and
-  are sorted (key, value) tuples (a curriculum is in ``traced``, as ``curriculum_<factor>``:
+  """One condition x every seed: ``static_env``, ``static_agent`` and ``traced`` are sorted
+  (key, value) tuples (a curriculum is in ``traced``, as ``curriculum_<factor>``:
   its schedule's text); ``representation`` a resolved spec or None."""
 
   robot: str
