@@ -1,7 +1,8 @@
 """Every section end to end on the CPU at a tiny budget on Hopper: training, figure, table,
 findings, README, STUDY.md; a rerun trains nothing; a cut-off section says what is missing.
-The termination section runs in CI (one program); the others are marked slow (several programs
-of minutes of compile each on two cores)."""
+The termination and torque_limits sections run in CI (one program each: the curricula are
+traced schedules); the others are marked slow (several programs of minutes of compile each on
+two cores, or the ISD generalisation table)."""
 from __future__ import annotations
 
 import json
