@@ -58,7 +58,7 @@ How each check is made:
    the exact q = 0 pose: fall step (reported, note H); 100 random-policy episodes in each engine
    (uniform actions, 1000-step limit): length, return (within 10 %, Welch's t reported; note G),
    the fraction of steps each foot is flagged (0.05 absolute) and HalfCheetah's alive per step
-   (reported beside 0.1, 0.05 of the steps flipped, since the alive term is +-1; note G).
+   (0.1: 0.05 of the steps flipped, since the alive term is +-1; note G).
 """
 
 NOTES = """
@@ -92,11 +92,14 @@ reproduction of it.
 
 **D. Contact dynamics (engine difference).** Bullet: sequential impulses, 5 iterations, ERP 0.9,
 friction as the product 0.8 x geom friction, 1 mm margin; the port: MuJoCo soft contacts
-(solref 0.01 1, Newton 1 iteration, pyramidal cone). One synced step diverges by the "1-step"
+(solref 0.01 1, Newton 1 iteration, pyramidal cone; HalfCheetah calibrated to 2 iterations and
+solref 0.01 0.85, note G). One synced step diverges by the "1-step"
 rows, ten steps by the "10-step" rows; resting heights and fall times are in the zero-action rows.
 Random-policy returns: see the rows; HalfCheetah's was -1262 (Bullet) vs -394 (port) before the
-flag fix of note G and is now within a few per cent. This report was generated after the fixes of notes A
-and F (`python -m envdesign_jax.parity --all --out PARITY.md`, about 30 min on 2 CPU cores).
+flag fix of note G and is now within 1 %. This report was generated after the fixes of notes A
+and F (`python -m envdesign_jax.parity --all --out PARITY.md`, about 30 min on 2 CPU cores); the
+HalfCheetah table was regenerated alone after its solver calibration (note G; `--robot
+halfcheetah`, 130 s), the other four are unchanged by it (their assets are byte-identical).
 
 **E. Free flight.** All five robots: velocity changes over one control step agree to <= 0.2 %
 (the "velocity change" rows): masses, inertias, anchors, torque mapping, Bullet's link damping and
@@ -144,25 +147,39 @@ rejects differences of a few per cent (HalfCheetah -1216 vs -1260, 3.5 %, p = 0.
 mean moves by 5-19 % between episode seeds, p down to 2e-4), so it would measure the episode count,
 not parity, and passing it would not show closeness. A relative bound says how close is close
 enough, independently of n; Welch's t and p are printed in the row for information.
-HalfCheetah ffoot and bfoot (reported, not asserted): their flagged fraction is about 0.1 below
-Bullet's (100 episodes: ffoot 0.391 vs 0.291, bfoot 0.631 vs 0.540 in the flag-fix measurement),
-while the shins and thighs, which alone enter the reward, are within 0.03. The rule itself is exact
-(0 mismatches on Bullet's states, the port's flags equal to Bullet's on the same states); the
-difference is in how often the port's feet are within d of the floor. Measured under random actions
-(2000 Bullet steps, 16 x 250 port steps, the distance at the last collision pass): in contact
-Bullet's feet sit at the surface (median penetration 0.01 mm; 31 % of bfoot steps at 0 to 1 mm)
-while the port's soft contacts (solref 0.01 1) sink 0.8-1.0 mm (median) and spread to -5 mm; both
-are far below d (5.0 / 5.5 mm), so the resting offset changes no flag. What differs is the far
-side: the port's bfoot is more than 2 cm above the floor in 26 % of the steps against Bullet's 19 %
-(ffoot 25 % vs 21 %): the port's feet leave the floor more often and for longer, a contact-dynamics
-difference (note D), not the flag rule, and not fixable by applying the rule differently (a larger
-d for the port would only buy the fraction back by flagging states Bullet does not). The return
-is asserted. HalfCheetah's alive term (reported, not asserted) reads the shins and thighs only:
-each of the four is within 0.05 of Bullet's fraction, but all four are flagged a little less
-often in the port (fshin 0.682 vs 0.640, fthigh 0.129 vs 0.105, bthigh 0.407 vs 0.368, bshin 0.204
-vs 0.205 in this report), so "any of them flagged" is 0.053 of the steps rarer and alive per step
-is -0.677 vs -0.572 (0.105, against the 0.1 that 0.05 of the steps would give): the same
-contact-dynamics difference (the port's links leave the floor more often), not the rule.
+HalfCheetah's contact solver, calibrated to the original's contact statistics. With the solver
+the other robots have (Newton 1 iteration, solref 0.01 1) the port's HalfCheetah feet were flagged
+0.06-0.09 of the steps less often than Bullet's (100 episodes: ffoot 0.314 vs 0.373, bfoot 0.532
+vs 0.626) and alive per step was -0.572 vs -0.677. The rule was exact (0 mismatches on Bullet's
+states); the port's feet left the floor more often and for longer (random actions, the distance
+at the last collision pass: bfoot more than 2 cm above the floor in 26 % of the steps vs Bullet's
+19 %, ffoot 25 % vs 21 %; in contact Bullet's feet sit at the surface, median penetration 0.01
+mm, the port's sink 0.8-1.0 mm, both far below d, so the resting depth changes no flag). This is
+the one robot whose reward reads six links' contacts (alive = -1 while a shin or thigh is
+flagged), so its solver is calibrated (tools/build_assets/options.py `ROBOT_SOLVER`): 2 Newton
+iterations and contact solref 0.01 0.85 (slightly underdamped). Chosen on this grid of port
+runs (96 random-policy episodes of 1000 steps per episode seed, `port_episodes` with the solver
+options patched; mean over the seeds; Bullet over seeds 5, 6, 7; max |diff| over the six links):
+
+| solver | seeds | ffoot | fshin | fthigh | bfoot | bshin | bthigh | alive | max /diff/ |
+|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|
+| 1 iteration, solref 0.01 1 (before) | 3 | 0.307 | 0.648 | 0.114 | 0.536 | 0.212 | 0.374 | -0.589 | 0.086 |
+| 2 iterations, solref 0.01 1 | 2 | 0.435 | 0.694 | 0.116 | 0.614 | 0.220 | 0.399 | -0.684 | 0.053 |
+| 3 iterations, solref 0.01 1 | 2 | 0.446 | 0.670 | 0.123 | 0.571 | 0.188 | 0.377 | -0.651 | 0.064 |
+| 2 iterations, solref 0.01 0.8 | 2 | 0.428 | 0.683 | 0.113 | 0.588 | 0.208 | 0.385 | -0.664 | 0.046 |
+| **2 iterations, solref 0.01 0.85** | 3 | 0.404 | 0.692 | 0.111 | 0.604 | 0.219 | 0.388 | -0.675 | 0.027 |
+| Bullet | 3 | 0.382 | 0.690 | 0.126 | 0.622 | 0.200 | 0.415 | -0.685 | |
+
+(48 episodes of seed 5 only: 4 iterations 0.425 / 0.543 ffoot / bfoot, 10 iterations 0.400 /
+0.544; 2 iterations with solimp 0.95 0.99 0.001: bshin 0.246.) It is a fit, not convergence: a
+converged Newton solve (10 iterations) leaves bfoot as low as before, and Bullet itself stops its
+sequential impulses after 5 iterations. Between episode seeds a fraction moves by up to 0.03 in
+either engine (an episode that flips the cheetah onto its back keeps its feet up), so the 0.05
+bound is about 2 standard deviations of the difference of two 100-episode runs: the chosen solver sits within 0.03 of
+Bullet on every link, at the bound's seed 0.011-0.024. The calibration also brings the synced
+divergences down (10 steps: torso median 0.0305 -> 0.0133 m, joint 0.200 -> 0.133 rad) and the
+return within 0.3 % (Welch p 0.78); the zero-action rest height moves 0.3025 -> 0.2919 m (Bullet
+0.2954). Cost: a second Newton iteration in every physics substep (benchmarks/RESULTS.md).
 
 **H. Zero action from q = 0, and the Humanoid's joint-limit and electricity costs (issue 11
 item 4).** Measured at commit 354eb58 on the CPU with `PYTHONPATH=. python

@@ -39,7 +39,4 @@ EPISODE_LENGTH_REL = 0.5   # random policy: mean episode length, relative
 RETURN_REL = 0.1           # random policy: mean return within 10 % (of max(|Bullet's|, 1)), an
                            # equivalence bound; Welch's t is reported beside it (PARITY.md, note G)
 FLAG_FRACTION_ABS = 0.05   # random policy: fraction of steps each foot is flagged, absolute
-ALIVE_PER_STEP_ABS = 0.1   # HalfCheetah's alive per step (+-1: 0.1 = 0.05 of the steps flipped);
-                           # reported, not asserted (PARITY.md, note G)
-# feet whose flag-fraction row is reported, not asserted, with the reason in PARITY.md (note G)
-FLAG_FRACTION_NOT_ASSERTED: dict[str, tuple[str, ...]] = {"halfcheetah": ("ffoot", "bfoot")}
+ALIVE_PER_STEP_ABS = 0.1   # HalfCheetah's alive per step (+-1: 0.1 = 0.05 of the steps flipped)

@@ -104,16 +104,16 @@ RANDOM_POLICY_ROBOTS = ("hopper", "walker2d", "humanoid") + tuple(
 @pytest.mark.parametrize("robot", RANDOM_POLICY_ROBOTS)
 def test_random_policy_flags_alive_and_return(robot, recorded):
   """Check 6, random policy (issue 11): the fraction of steps each foot is flagged (0.05
-  absolute), HalfCheetah's alive per step (reported) and the mean return (10 %), both engines
-  under uniform random actions. Feet listed in tolerances.FLAG_FRACTION_NOT_ASSERTED and the
-  alive row are reported only (PARITY.md, note G)."""
+  absolute), HalfCheetah's alive per step (0.1) and the mean return (10 %), both engines
+  under uniform random actions, every row asserted (PARITY.md, note G)."""
   env = recorded(robot)[0]
   n, cap = EPISODES[robot]
   eb = episodes.bullet_episodes(env, n, 5, cap)
   em = episodes.port_episodes(get_port(robot), n, 5, cap)
-  rows = episodes.episode_rows(robot, env.robot.foot_list, eb, em,
-                               not_asserted=T.FLAG_FRACTION_NOT_ASSERTED.get(robot, ()))
-  assert sum(r.ok is not None and "flagged" in r.quantity for r in rows) >= 1
-  assert (robot != "halfcheetah") or any("alive" in r.quantity for r in rows)
+  rows = episodes.episode_rows(robot, env.robot.foot_list, eb, em)
+  flag_rows = [r for r in rows if "flagged" in r.quantity]
+  assert len(flag_rows) == len(env.robot.foot_list) and all(r.ok is not None for r in flag_rows)
+  assert (robot != "halfcheetah") or any("alive" in r.quantity and r.ok is not None
+                                         for r in rows)
   bad = _failed(rows)
   assert not bad, table(bad)

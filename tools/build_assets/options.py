@@ -12,6 +12,21 @@ GRAVITY = 9.8
 FLOOR_LATERAL_FRICTION = 0.8  # scene_stadium: changeDynamics(floor, lateralFriction=0.8)
 CONTACT_SOLREF = (0.01, 1.0)  # timeconst ~2.4 timesteps, critically damped
 CONTACT_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)  # MuJoCo default impedance curve
+SOLVER_ITERATIONS = 1   # Newton iterations (ls_iterations 4)
+# Per-robot calibration of the contact solver against the original's contact statistics (issue 11,
+# PARITY.md note G): HalfCheetah is the one robot whose reward reads six links' floor contacts
+# (alive = -1 while a shin or thigh is flagged). With the defaults its feet are flagged 0.07-0.09
+# of the steps less often than Bullet's under random actions (the feet leave the floor more
+# often); two Newton iterations and a slightly underdamped contact (damping ratio 0.85) bring
+# every link's fraction and alive per step within 0.03 of Bullet's (mean of three 96-episode
+# seeds each engine; the grid that chose it is in PARITY.md note G).
+ROBOT_SOLVER = {"halfcheetah": {"iterations": 2, "solref": (0.01, 0.85)}}
+
+
+def solver_options(key: str) -> tuple[int, tuple[float, float]]:
+  """(Newton iterations, contact solref) of robot ``key``."""
+  o = ROBOT_SOLVER.get(key, {})
+  return o.get("iterations", SOLVER_ITERATIONS), o.get("solref", CONTACT_SOLREF)
 # Joint limits: Bullet's multibody limit constraint only stops motion further out of range (no
 # position correction: a joint that starts outside its range, like the Ant's ankles at 0, stays
 # there unless pushed back). MuJoCo's "direct" solref (-stiffness, -damping) with stiffness 0

@@ -11,6 +11,7 @@ from tools.build_assets.assemble import flag_distance, floor_friction, geom_worl
 from tools.build_assets.options import (
   CONTACT_SOLIMP,
   CONTACT_SOLREF,
+  SOLVER_ITERATIONS,
   FLOOR_LATERAL_FRICTION,
   GRAVITY,
   LIMIT_SOLIMP,
@@ -18,6 +19,7 @@ from tools.build_assets.options import (
   TIMESTEP,
   fmt,
   mat_to_quat,
+  solver_options,
 )
 
 
@@ -27,7 +29,12 @@ def write_xml(key, pb, src, src_name, bodies, world_sites, excludes, pair_info):
   robot_frics = sorted({round(FLOOR_LATERAL_FRICTION * g["friction"], 6)
                         for B in bodies.values() for g in B["src"]["geoms"]})
   frics = ", ".join(f"{f:g}" for f in robot_frics)
+  iterations, contact_solref = solver_options(key)
   solref = f"{CONTACT_SOLREF[0]:g} {CONTACT_SOLREF[1]:g}"
+  calibration = "" if (iterations, contact_solref) == (SOLVER_ITERATIONS, CONTACT_SOLREF) else (
+      f"\n  - Calibrated for this robot (tools/build_assets/options.py ROBOT_SOLVER, PARITY.md note G):"
+      f"\n    {iterations} Newton iterations and contact solref {fmt(contact_solref)}, which bring the"
+      f"\n    random-policy contact fractions of its links within 0.03 of Bullet's.")
   lim = fmt(LIMIT_SOLREF)
   lines = []
   A = lines.append
@@ -64,7 +71,7 @@ def write_xml(key, pb, src, src_name, bodies, world_sites, excludes, pair_info):
     smallest robot value ({eff_floor:g}). No restitution (Bullet's 0.5 x 0 = 0).
   - solref {solref}: Bullet resolves penetration almost fully each step (ERP 0.9); the
     stiffest MuJoCo contact that stays stable is timeconst >= 2 x timestep (here ~2.4 x), critically
-    damped. solimp {fmt(CONTACT_SOLIMP[:3])} (MuJoCo default).
+    damped. solimp {fmt(CONTACT_SOLIMP[:3])} (MuJoCo default).{calibration}
   - Joint limits: solreflimit {lim} (direct form: stiffness 0, damping 200), solimplimit
     {fmt(LIMIT_SOLIMP[:3])} (near-hard, so a loaded limit does not creep). Bullet's
     multibody joint limit has no position correction: it only stops a joint from moving further
@@ -92,12 +99,12 @@ def write_xml(key, pb, src, src_name, bodies, world_sites, excludes, pair_info):
   -->""")
   A('  <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>')
   A(f'  <option timestep="{TIMESTEP!r}" gravity="0 0 {-GRAVITY:g}" integrator="Euler" '
-    'solver="Newton" iterations="1" ls_iterations="4" cone="pyramidal">')
+    f'solver="Newton" iterations="{iterations}" ls_iterations="4" cone="pyramidal">')
   A('    <flag eulerdamp="disable"/>')
   A('  </option>')
   A('  <default>')
   A(f'    <joint solreflimit="{fmt(LIMIT_SOLREF)}" solimplimit="{fmt(LIMIT_SOLIMP)}"/>')
-  A(f'    <geom condim="3" margin="0" solref="{fmt(CONTACT_SOLREF)}" '
+  A(f'    <geom condim="3" margin="0" solref="{fmt(contact_solref)}" '
     f'solimp="{fmt(CONTACT_SOLIMP)}"/>')
   A('  </default>')
   A('  <custom>')

@@ -97,8 +97,7 @@ def check_contact(robot, n_sync=20, n_ep=100, rest_steps=300, seed=5, env=None,
   if n_ep:
     eb = bullet_episodes(env, n_ep, seed, max_ep_steps)
     em = port_episodes(pr, n_ep, seed, max_ep_steps)
-    rows += episode_rows(robot, env.robot.foot_list, eb, em,
-                         not_asserted=T.FLAG_FRACTION_NOT_ASSERTED.get(robot, ()))
+    rows += episode_rows(robot, env.robot.foot_list, eb, em)
   return rows
 
 

@@ -84,9 +84,8 @@ def port_episodes(pr, n, seed, max_steps) -> Episodes:
                   alive_sum / steps, int(steps))
 
 
-def episode_rows(robot, feet, eb: Episodes, em: Episodes, not_asserted=()):
-  """Rows comparing the engines' episodes. ``not_asserted``: foot names whose flag-fraction row
-  is reported, not asserted (PARITY.md says why)."""
+def episode_rows(robot, feet, eb: Episodes, em: Episodes):
+  """Rows comparing the engines' episodes, every one asserted but Welch's t."""
   n = len(eb.ret)
   rows = [row("6 contact", f"random policy: episode length, mean +- sd (n={n})",
               f"{eb.length.mean():.1f} +- {eb.length.std():.1f}",
@@ -103,9 +102,9 @@ def episode_rows(robot, feet, eb: Episodes, em: Episodes, not_asserted=()):
     rows.append(row("6 contact", f"random policy: fraction of steps {foot} flagged "
                     f"({eb.steps} / {em.steps} steps)",
                     f"{eb.flags[i]:.3f}", f"{em.flags[i]:.3f}", abs(eb.flags[i] - em.flags[i]),
-                    T.FLAG_FRACTION_ABS, assert_=foot not in not_asserted))
+                    T.FLAG_FRACTION_ABS))
   if robot == "halfcheetah":
     rows.append(row("6 contact", "random policy: alive per step (-1 while a shin/thigh is "
-                    "flagged; reported, note G)", f"{eb.alive:+.3f}", f"{em.alive:+.3f}",
-                    abs(eb.alive - em.alive), T.ALIVE_PER_STEP_ABS, assert_=False))
+                    "flagged; note G)", f"{eb.alive:+.3f}", f"{em.alive:+.3f}",
+                    abs(eb.alive - em.alive), T.ALIVE_PER_STEP_ABS))
   return rows
