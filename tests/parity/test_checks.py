@@ -111,7 +111,7 @@ def test_random_policy_flags_alive_and_return(robot, recorded):
   eb = episodes.bullet_episodes(env, n, 5, cap)
   em = episodes.port_episodes(get_port(robot), n, 5, cap)
   rows = episodes.episode_rows(robot, env.robot.foot_list, eb, em)
-  flag_rows = [r for r in rows if "flagged" in r.quantity]
+  flag_rows = [r for r in rows if "fraction of steps" in r.quantity]
   assert len(flag_rows) == len(env.robot.foot_list) and all(r.ok is not None for r in flag_rows)
   assert (robot != "halfcheetah") or any("alive" in r.quantity and r.ok is not None
                                          for r in rows)
