@@ -158,8 +158,9 @@ mm, the port's sink 0.8-1.0 mm, both far below d, so the resting depth changes n
 the one robot whose reward reads six links' contacts (alive = -1 while a shin or thigh is
 flagged), so its solver is calibrated (tools/build_assets/options.py `ROBOT_SOLVER`): 2 Newton
 iterations and contact solref 0.01 0.85 (slightly underdamped). Chosen on this grid of port
-runs (96 random-policy episodes of 1000 steps per episode seed, `port_episodes` with the solver
-options patched; mean over the seeds; Bullet over seeds 5, 6, 7; max |diff| over the six links):
+runs (`tools/solver_grid.py`: 96 random-policy episodes of 1000 steps per episode seed, the
+port's solver options patched, ls_iterations 4, 6 for 3 iterations, 8 for 4, 10 for 10; mean over
+the seeds; Bullet over seeds 5 (100 episodes), 6, 7; max |diff| over the six links):
 
 | solver | seeds | ffoot | fshin | fthigh | bfoot | bshin | bthigh | alive | max /diff/ |
 |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|
