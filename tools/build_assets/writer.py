@@ -11,11 +11,11 @@ from tools.build_assets.assemble import flag_distance, floor_friction, geom_worl
 from tools.build_assets.options import (
   CONTACT_SOLIMP,
   CONTACT_SOLREF,
-  SOLVER_ITERATIONS,
   FLOOR_LATERAL_FRICTION,
   GRAVITY,
   LIMIT_SOLIMP,
   LIMIT_SOLREF,
+  SOLVER_ITERATIONS,
   TIMESTEP,
   fmt,
   mat_to_quat,
@@ -31,10 +31,14 @@ def write_xml(key, pb, src, src_name, bodies, world_sites, excludes, pair_info):
   frics = ", ".join(f"{f:g}" for f in robot_frics)
   iterations, contact_solref = solver_options(key)
   solref = f"{CONTACT_SOLREF[0]:g} {CONTACT_SOLREF[1]:g}"
-  calibration = "" if (iterations, contact_solref) == (SOLVER_ITERATIONS, CONTACT_SOLREF) else (
-      f"\n  - Calibrated for this robot (tools/build_assets/options.py ROBOT_SOLVER, PARITY.md note G):"
-      f"\n    {iterations} Newton iterations and contact solref {fmt(contact_solref)}, which bring the"
-      f"\n    random-policy contact fractions of its links within 0.03 of Bullet's.")
+  calibration = ""
+  if (iterations, contact_solref) != (SOLVER_ITERATIONS, CONTACT_SOLREF):
+    calibration = (
+        "\n  - Calibrated for this robot (tools/build_assets/options.py ROBOT_SOLVER, PARITY.md"
+        " note G):"
+        f"\n    {iterations} Newton iterations and contact solref {fmt(contact_solref)}, which"
+        " bring the"
+        "\n    random-policy contact fractions of its links within 0.03 of Bullet's.")
   lim = fmt(LIMIT_SOLREF)
   lines = []
   A = lines.append
