@@ -13,6 +13,7 @@ import pytest
 
 from envdesign_jax.robots import ROBOTS as ROBOT_TABLE
 from envdesign_jax.robots import SOURCE_ASSETS_DIR as ASSETS
+from tools.build_assets.options import solver_options
 
 ROBOTS = list(ROBOT_TABLE)
 
@@ -38,6 +39,10 @@ def test_loads_and_options(name):
   assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "floor") >= 0
   assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "torso") >= 0
   assert np.all(m.geom_condim == 3)
+  # the solver the builder gives this robot (HalfCheetah's calibration, PARITY.md note G)
+  iterations, solref = solver_options(name)
+  assert m.opt.iterations == iterations and m.opt.ls_iterations == 4
+  assert np.allclose(m.geom_solref, solref)
   d = mujoco.MjData(m)
   for _ in range(50):
     mujoco.mj_step(m, d)
