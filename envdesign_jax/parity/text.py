@@ -99,7 +99,8 @@ Random-policy returns: see the rows; HalfCheetah's was -1262 (Bullet) vs -394 (p
 flag fix of note G and is now within 1 %. This report was generated after the fixes of notes A
 and F (`python -m envdesign_jax.parity --all --out PARITY.md`, about 30 min on 2 CPU cores); the
 HalfCheetah table was regenerated alone after its solver calibration (note G; `--robot
-halfcheetah`, 130 s), the other four are unchanged by it (their assets are byte-identical).
+halfcheetah --out PARITY.md --merge`, 130 s), the other four are unchanged by it (their assets
+are byte-identical).
 
 **E. Free flight.** All five robots: velocity changes over one control step agree to <= 0.2 %
 (the "velocity change" rows): masses, inertias, anchors, torque mapping, Bullet's link damping and
