@@ -172,8 +172,8 @@ the seeds; Bullet over seeds 5 (100 episodes), 6, 7; max |diff| over the six lin
 | **2 iterations, solref 0.01 0.85** | 3 | 0.404 | 0.692 | 0.111 | 0.604 | 0.219 | 0.388 | -0.675 | 0.027 |
 | Bullet | 3 | 0.382 | 0.690 | 0.126 | 0.622 | 0.200 | 0.415 | -0.685 | |
 
-(48 episodes of seed 5 only: 4 iterations 0.425 / 0.543 ffoot / bfoot, 10 iterations 0.400 /
-0.544; 2 iterations with solimp 0.95 0.99 0.001: bshin 0.246.) It is a fit, not convergence: a
+(Seed 5 only: 4 iterations 0.425 / 0.543 ffoot / bfoot and 10 iterations 0.400 / 0.544, 48
+episodes each; 2 iterations with solimp 0.95 0.99 0.001, 96 episodes: bshin 0.246.) It is a fit, not convergence: a
 converged Newton solve (10 iterations) leaves bfoot as low as before, and Bullet itself stops its
 sequential impulses after 5 iterations. Between episode seeds a fraction moves by up to 0.03 in
 either engine (an episode that flips the cheetah onto its back keeps its feet up), so the 0.05

@@ -18,8 +18,8 @@ SOLVER_ITERATIONS = 1   # Newton iterations (ls_iterations 4)
 # (alive = -1 while a shin or thigh is flagged). With the defaults its feet are flagged 0.07-0.09
 # of the steps less often than Bullet's under random actions (the feet leave the floor more
 # often); two Newton iterations and a slightly underdamped contact (damping ratio 0.85) bring
-# every link's fraction and alive per step within 0.03 of Bullet's (mean of three 96-episode
-# seeds each engine; the grid that chose it is in PARITY.md note G).
+# every link's fraction and alive per step within 0.03 of Bullet's (mean over three episode
+# seeds of about 100 episodes, each engine; the grid that chose it is in PARITY.md note G).
 ROBOT_SOLVER = {"halfcheetah": {"iterations": 2, "solref": (0.01, 0.85)}}
 
 
