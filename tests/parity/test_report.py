@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 
 import pytest
 
+from envdesign_jax.parity.bridge import ROBOTS
 from envdesign_jax.parity.report import main, report, tables_of
 from envdesign_jax.parity.rows import Row, table
 
@@ -51,3 +53,15 @@ def test_render_merge_replaces_one_robot_in_the_file(tmp_path):
   assert main(["--render", str(rows), "--out", str(out), "--merge"]) == 0
   assert out.read_text() == report({"hopper": table(_rows(1.0)), "walker2d": _rows(1.0005),
                                     "ant": _rows(1.0)})
+
+
+def test_committed_report_has_the_current_prose_and_no_failure():
+  """PARITY.md as committed: the prose of parity/text.py around a table for every robot (a
+  note edited in text.py but not re-rendered fails here), and no asserted row outside its bound."""
+  path = os.path.join(os.path.dirname(__file__), "..", "..", "PARITY.md")
+  with open(path) as f:
+    committed = f.read()
+  tables = tables_of(committed)
+  assert list(tables) == list(ROBOTS)
+  assert report(tables) == committed
+  assert not [t for t in tables.values() if "| FAIL |" in t]
