@@ -7,8 +7,11 @@ import os
 
 # MuJoCo picks its OpenGL backend when it is first imported (here, by env): without a display,
 # EGL (headless) for envdesign_jax.render unless MUJOCO_GL says otherwise; simulation ignores it.
+# Where no libEGL is installed (a bare GPU image), "disable": mujoco >= 4 imports its renderer
+# at import time, and PyOpenGL without libEGL raises there (an AttributeError, not ImportError).
 if not os.environ.get("DISPLAY"):
-  os.environ.setdefault("MUJOCO_GL", "egl")
+  import ctypes.util
+  os.environ.setdefault("MUJOCO_GL", "egl" if ctypes.util.find_library("EGL") else "disable")
 
 # then: mujoco.mjx imported without its "Failed to import warp" notices (quiet_imports.py)
 from envdesign_jax import quiet_imports  # noqa: E402, F401
