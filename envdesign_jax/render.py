@@ -6,8 +6,8 @@
 
 ``RUN_DIR`` holds an exported policy (policy/, written at the end of every train run). The frame
 rate is the agent's control rate. Headless rendering needs an OpenGL backend: ``MUJOCO_GL=egl``
-(envdesign_jax sets it when there is no display and MUJOCO_GL is unset; Debian: libegl1
-libegl-mesa0 libgl1-mesa-dri) or
+(envdesign_jax sets it when there is no display and MUJOCO_GL is unset, or ``disable`` where no
+libEGL is found; Debian: libegl1 libegl-mesa0 libgl1-mesa-dri) or
 ``MUJOCO_GL=osmesa`` (libosmesa6); mp4 files are written by imageio with imageio-ffmpeg (the
 ``video`` extra). ``--side-by-side`` also renders the PyBullet original (pybullet's TinyRenderer,
 headless) from the port's initial state, replaying the port's actions (or, with ``--closed-loop``,

@@ -126,3 +126,19 @@ def test_the_installed_wheel_loads_its_own_assets(wheel, tmp_path):
   lines = r.stdout.split("\n")
   assert lines[0] == str(target / "envdesign_jax" / "assets")
   assert lines[1:1 + len(ROBOTS)] == [f"{s.name} {s.action_size}" for s in ROBOTS.values()]
+
+
+@pytest.mark.parametrize("egl_found, expected", [(True, "egl"), (False, "disable")])
+def test_the_opengl_backend_without_a_display(egl_found, expected):
+  """No display, MUJOCO_GL unset: EGL where libEGL is found, else 'disable', and the import still
+  works (mujoco >= 4 imports its renderer on import; PyOpenGL without libEGL raises there)."""
+  lookup = "'/usr/lib/libEGL.so.1'" if egl_found else "None"
+  code = ("import os, ctypes.util\n"
+          "os.environ.pop('DISPLAY', None); os.environ.pop('MUJOCO_GL', None)\n"
+          "real = ctypes.util.find_library\n"
+          f"ctypes.util.find_library = lambda n: {lookup} if n == 'EGL' else real(n)\n"
+          "import envdesign_jax\n"
+          "print('MUJOCO_GL', os.environ['MUJOCO_GL'])")
+  r = _run(code)
+  assert r.returncode == 0, r.stderr[-3000:]
+  assert f"MUJOCO_GL {expected}" in r.stdout, r.stdout
