@@ -23,7 +23,7 @@ run: $(STAMP)
 test: $(STAMP)
 	bash tools/install_sysdeps.sh
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q --durations=30
 
 # The wheel as a user installs it: built, installed (not editable) with its dependencies into a
 # fresh venv outside the repository and tried there (tools/check_wheel.sh; CI runs it).
