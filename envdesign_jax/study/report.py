@@ -36,6 +36,23 @@ def commit() -> str:
   return g["commit"] + (" (dirty: uncommitted changes)" if g["dirty"] else "")
 
 
+def provenance(out: str, status: list[dict]) -> dict:
+  """{"commits", "devices"}: what trained the section's runs, from their run folders'
+  run_info.json (every call that trained them, in order); {} when no folder has one. The code
+  and the machine writing the report may be others (a --report-only call, a rerun after a
+  commit, results collected from a GPU)."""
+  commits, devices = [], []
+  for folder in dict.fromkeys(r["folder"] for r in status if r.get("folder")):
+    for rec in run_info.read(os.path.join(out, folder)):
+      g = rec.get("git") or {}
+      c = g.get("commit") or "unknown"
+      commits.append(c + (" (dirty: uncommitted changes)" if g.get("dirty") else ""))
+      devices += [f"{d['platform']}:{d['kind']}" for d in rec.get("devices", [])]
+  if not commits:
+    return {}
+  return {"commits": list(dict.fromkeys(commits)), "devices": list(dict.fromkeys(devices))}
+
+
 def finished_curves(curves: pd.DataFrame) -> pd.DataFrame:
   """The rows of finished runs with a finite test return (what tables and findings use)."""
   if curves.empty:
@@ -141,14 +158,21 @@ def _commands(d: str, command: str, trained: bool) -> list[str]:
   return list(dict.fromkeys(old + ([command] if trained else [])))
 
 
-def _readme(sec, status, s, commands, stage_info, t_md, gen_md) -> str:
-  devices = ", ".join(f"{d.platform}:{d.device_kind}" for d in jax.devices())
+def _here() -> str:
+  return ", ".join(f"{d.platform}:{d.device_kind}" for d in jax.devices())
+
+
+def _readme(sec, status, s, commands, stage_info, t_md, gen_md, prov) -> str:
   missing = [r for r in status if r["status"] != "finished"]
+  trained = (["- commit that trained the runs: " + ", ".join(prov["commits"]),
+              "- device(s) that trained them: " + ", ".join(prov["devices"]),
+              f"- this report: commit {commit()} on {_here()} (jax {jax.__version__})"]
+             if prov else
+             [f"- commit: {commit()}", f"- device(s): {_here()} (jax {jax.__version__})"])
   lines = [f"# {sec.title} (`{sec.name}`)", "", sec.about + ".", "",
            *[f"- command: `{c}`" for c in commands[-1:]],
            *[f"- earlier command: `{c}`" for c in commands[:-1]],
-           f"- commit: {commit()}",
-           f"- device(s): {devices} (jax {jax.__version__})",
+           *trained,
            f"- seeds: {list(s.seeds)} (the same in every condition)",
            f"- budget: {s.config.total_steps} env steps per run; TD3 settings "
            f"`{json.dumps(s.config.to_dict())}`",
@@ -208,16 +232,19 @@ def write_section(sec, curves: pd.DataFrame, status: list[dict], s, command: str
       f.write(gen_md)
   fs = findings(curves, sec.reference, sec.name)
   commands = _commands(d, command, trained) or [command]
+  prov = provenance(s.out, status)
   with open(os.path.join(d, "findings.json"), "w") as f:
     json.dump({"section": sec.name, "title": sec.title, "budget": s.config.total_steps,
-               "seeds": list(s.seeds), "commit": commit(), "command": commands[-1],
+               "seeds": list(s.seeds),
+               "commit": ", ".join(prov["commits"]) if prov else commit(),
+               "devices": prov.get("devices", []), "command": commands[-1],
                "commands": commands,
                "findings": fs, "lines": [finding_line(x) for x in fs] +
                [f"{x} (generalisation)" for x in generalisation_lines(generalisation)],
                "missing": [f"{r['robot']} {r['condition']}: {r['status']}" for r in status
                            if r["status"] != "finished"]}, f, indent=2)
   with open(os.path.join(d, "README.md"), "w") as f:
-    f.write(_readme(sec, status, s, commands, stage_info, t_md, gen_md))
+    f.write(_readme(sec, status, s, commands, stage_info, t_md, gen_md, prov))
 
 
 def write_study(out: str):
@@ -236,7 +263,8 @@ def write_study(out: str):
       fj = json.load(f)
     parts += [f"## {fj['title']} (`{name}`)", "",
               f"{len(fj['seeds'])} seeds x {fj['budget']} env steps; commit {fj['commit']}; "
-              f"`{fj['command']}`", ""]
+              + (f"on {', '.join(fj['devices'])}; " if fj.get("devices") else "")
+              + f"`{fj['command']}`", ""]
     parts += [f"- {line}" for line in fj["lines"]] or ["- no finished comparison yet"]
     parts += [f"- missing: {m}" for m in fj["missing"]]
     parts.append("")

@@ -149,3 +149,43 @@ def test_generalisation_cache_is_keyed_by_run_folder_and_keeps_other_robots(tmp_
   assert csv.groupby("robot").size().to_dict() == {"hopper": n_hopper, "walker2d": n_hopper}
   assert set(csv[csv.robot == "hopper"].folder) == {"budget1M"}
   assert set(csv[csv.robot == "hopper"].test_return) == {2.0}
+
+
+def test_readme_and_findings_name_the_commit_and_card_that_trained_the_runs(tmp_path):
+  """A report written elsewhere (--report-only on a CPU, after a commit) keeps the provenance of
+  the runs: their run_info.json records, not the writing process's checkout and devices."""
+  def info(folder, records):
+    d = tmp_path / folder
+    d.mkdir(parents=True)
+    (d / "run_info.json").write_text(json.dumps(records))
+
+  h100 = [{"id": 0, "platform": "gpu", "kind": "NVIDIA H100 80GB HBM3", "process": 0}]
+  info("runs/hopper/a", [{"git": {"commit": "aaa111", "dirty": False}, "devices": h100},
+                         {"git": {"commit": "bbb222", "dirty": True}, "devices": h100}])
+  info("runs/hopper/b", [{"git": {"commit": "aaa111", "dirty": False}, "devices": h100}])
+  status = [{"robot": "hopper", "condition": c, "status": "finished", "folder": f}
+            for c, f in (("base", "runs/hopper/a"), ("up", "runs/hopper/b"),
+                         ("other", "runs/hopper/a"))] + [
+            {"robot": "hopper", "condition": "late", "status": "not started", "folder": ""}]
+  prov = report.provenance(str(tmp_path), status)
+  assert prov == {"commits": ["aaa111", "bbb222 (dirty: uncommitted changes)"],
+                  "devices": ["gpu:NVIDIA H100 80GB HBM3"]}
+  assert report.provenance(str(tmp_path), status[-1:]) == {}      # nothing trained yet
+
+  df = _curves({**{("base", s): [0.0] * 5 for s in range(3)},
+                **{("up", s): [10.0] * 5 for s in range(3)}})
+  sec = types.SimpleNamespace(name="sec", title="A section", about="what it varies",
+                              reference="base")
+  config = TD3Config(total_steps=400, start_steps=100, eval_every=100)
+  s = Settings(config=config, seeds=(0, 1, 2), out=str(tmp_path), log=None)
+  report.write_section(sec, df.assign(run_folder="runs/hopper/a"), status[:2], s, "cmd")
+  readme = (tmp_path / "sec" / "README.md").read_text()
+  assert ("- commit that trained the runs: aaa111, bbb222 (dirty: uncommitted changes)"
+          in readme)
+  assert "- device(s) that trained them: gpu:NVIDIA H100 80GB HBM3" in readme
+  assert f"- this report: commit {report.commit()} on cpu:" in readme
+  fj = json.loads((tmp_path / "sec" / "findings.json").read_text())
+  assert fj["commit"] == "aaa111, bbb222 (dirty: uncommitted changes)"
+  report.write_study(str(tmp_path))
+  assert ("commit aaa111, bbb222 (dirty: uncommitted changes); on gpu:NVIDIA H100 80GB HBM3; "
+          "`cmd`") in (tmp_path / "STUDY.md").read_text()

@@ -12,6 +12,7 @@ import time
 import pandas as pd
 import pytest
 
+from envdesign_jax.run import run_info
 from envdesign_jax.study import SECTIONS, Settings, run_sections
 from envdesign_jax.study import train as study_train
 from envdesign_jax.td3 import TD3Config
@@ -36,7 +37,10 @@ def _check_outputs(out, name, n_conditions, robot="hopper"):
   assert os.path.getsize(os.path.join(d, "figure.png")) > 1000
   readme = open(os.path.join(d, "README.md")).read()
   assert "Every condition finished." in readme and "seeds: [0, 1]" in readme
-  assert "budget: 400 env steps" in readme and "cpu:" in readme and "commit: " in readme
+  assert "budget: 400 env steps" in readme and "device(s) that trained them: cpu:" in readme
+  for folder in set(curves.run_folder):         # the commit that trained them, from run_info
+    sha = run_info.read(os.path.join(out, folder))[-1]["git"]["commit"]
+    assert sha and f"- commit that trained the runs: {sha}" in readme
   fj = json.load(open(os.path.join(d, "findings.json")))
   assert len(fj["findings"]) == n_conditions - 1 and fj["missing"] == []
   study = open(os.path.join(out, "STUDY.md")).read()
