@@ -4,6 +4,7 @@ no third-party notices on ``import envdesign_jax`` or in any command's ``--help`
 tools/check_wheel.sh (CI) goes further: a fresh venv with the dependencies, training included."""
 from __future__ import annotations
 
+import ctypes.util
 import importlib.util
 import os
 import re
@@ -132,6 +133,9 @@ def test_the_installed_wheel_loads_its_own_assets(wheel, tmp_path):
 def test_the_opengl_backend_without_a_display(egl_found, expected):
   """No display, MUJOCO_GL unset: EGL where libEGL is found, else 'disable', and the import still
   works (mujoco >= 4 imports its renderer on import; PyOpenGL without libEGL raises there)."""
+  if egl_found and ctypes.util.find_library("EGL") is None:
+    pytest.skip("this machine has no libEGL: choosing egl here would crash the import, as it "
+                "should (the case the 'disable' choice exists for)")
   lookup = "'/usr/lib/libEGL.so.1'" if egl_found else "None"
   code = ("import os, ctypes.util\n"
           "os.environ.pop('DISPLAY', None); os.environ.pop('MUJOCO_GL', None)\n"
