@@ -194,11 +194,13 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
   """Trains what is missing of ``sections`` (on ``robots``, default each section's own), then
   writes every section's outputs and STUDY.md. Returns {section: (curves, status)}."""
   entries = _plan(sections, robots, s)
+  taken = {}
   if train:
-    train_jobs([e.job for e in entries if e.job is not None], s)
+    taken = train_jobs([e.job for e in entries if e.job is not None], s)
   _resolve(entries, sections, s)
-  if train:
-    train_jobs([e.job for e in entries if e.job is not None], s)
+  if train:   # only the jobs the stages have just made possible: a group the first pass stopped
+    # at the deadline (or saw diverge) is not taken up again past --max-minutes
+    train_jobs([e.job for e in entries if e.job is not None], s, skip=taken)
   out = {}
   for sec in sections:
     gen = _generalisation(sec, entries, s) if sec.generalisation else None

@@ -33,10 +33,11 @@ class Settings:
     return None if self.deadline is None else (self.deadline - time.time()) / 60.0
 
 
-def train_jobs(jobs: list[Job], s: Settings) -> dict:
+def train_jobs(jobs: list[Job], s: Settings, skip=()) -> dict:
   """Trains the jobs no finished folder holds, one program per group; returns
   {folder path: "finished" | "stopped" | "not started" | "diverged: ..."} for the groups
-  this call took up."""
+  this call took up. Groups whose folder is in ``skip`` (those an earlier pass of the same
+  call took up: stopped by the deadline, or diverged) are left alone."""
   log = s.log or (lambda *_: None)
   todo = [j for j in dict.fromkeys(jobs)
           if not ((f := locate(j, s.out, s.config, s.seeds)) and f.finished)]
@@ -45,6 +46,8 @@ def train_jobs(jobs: list[Job], s: Settings) -> dict:
   for i, group in enumerate(groups):
     j0 = group[0]
     path = os.path.join(s.out, "runs", j0.robot, folder_name(group, s.config, s.seeds))
+    if path in skip:
+      continue
     left = s.minutes_left()
     if left is not None and left < MIN_MINUTES:
       log(f"[study] {path}: not started ({left:.1f} min left of --max-minutes)")

@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import os
 import time
+import types
 
 import pandas as pd
 import pytest
@@ -94,6 +95,21 @@ def test_a_cut_off_section_lists_what_is_missing(tmp_path, monkeypatch):
   study = (tmp_path / "STUDY.md").read_text()
   assert "- no finished comparison yet" in study
   assert "- missing: hopper time limit terminal: not started" in study
+
+
+def test_a_program_stopped_by_the_deadline_is_not_taken_up_again(tmp_path, monkeypatch):
+  """run_sections trains in two passes (before and after the stages that make the phase and
+  pre-trained jobs possible); a program the first pass stopped at --max-minutes must not be
+  resumed by the second, which would run it a whole segment past the deadline."""
+  calls = []
+
+  def stopped(robot, config, seeds, path, **kw):
+    calls.append((path, kw["max_minutes"]))
+    return types.SimpleNamespace(finished=False)
+  monkeypatch.setattr(study_train, "train_run", stopped)
+  run_sections([SECTIONS["termination"]], ["hopper"],
+               _settings(tmp_path, deadline=time.time() + 600), "cmd stopped")
+  assert len(calls) == 1 and 0 < calls[0][1] <= 10
 
 
 def test_torque_limits_with_its_curricula_is_one_program(tmp_path):
