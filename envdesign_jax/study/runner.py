@@ -198,8 +198,8 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
   if train:
     taken = train_jobs([e.job for e in entries if e.job is not None], s)
   _resolve(entries, sections, s)
-  if train:   # only the jobs the stages have just made possible: a group the first pass stopped
-    # at the deadline (or saw diverge) is not taken up again past --max-minutes
+  if train:   # only the jobs the stages have just made possible: no group the first pass took
+    # up (stopped at the deadline, diverged, ...) is taken up again past --max-minutes
     train_jobs([e.job for e in entries if e.job is not None], s, skip=taken)
   out = {}
   for sec in sections:

@@ -36,8 +36,8 @@ class Settings:
 def train_jobs(jobs: list[Job], s: Settings, skip=()) -> dict:
   """Trains the jobs no finished folder holds, one program per group; returns
   {folder path: "finished" | "stopped" | "not started" | "diverged: ..."} for the groups
-  this call took up. Groups whose folder is in ``skip`` (those an earlier pass of the same
-  call took up: stopped by the deadline, or diverged) are left alone."""
+  this call took up. Groups whose folder is in ``skip`` (every group an earlier pass of the
+  same call took up, whatever its status) are left alone."""
   log = s.log or (lambda *_: None)
   todo = [j for j in dict.fromkeys(jobs)
           if not ((f := locate(j, s.out, s.config, s.seeds)) and f.finished)]
