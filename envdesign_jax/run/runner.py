@@ -208,14 +208,14 @@ def _log_segment(run: _Run, done: int, stacked: dict, n_periods: int, dt: float,
 
 def _train_periods(run: _Run, state, done: int, rows: list, segment_evals: int,
                    max_periods: int | None, mngr, checkpoint_buffer: bool,
-                   deadline: float | None = None):
+                   deadline: float | None = None, first_seg_s: float = 0.0):
   """Runs periods until the end (or ``max_periods``, or the segment boundary after which
-  another segment as long as the last would pass ``deadline``, a time.time()); after each
-  segment fetches its metrics, logs, writes the curves and checkpoints. Returns (state, done,
-  rows, periods run)."""
+  another segment as long as the last would pass ``deadline``, a time.time(); before the
+  first segment, one of ``first_seg_s``); after each segment fetches its metrics, logs, writes
+  the curves and checkpoints. Returns (state, done, rows, periods run)."""
   n_total = run.td3.n_periods
   seg_t0 = t0 = time.time()
-  pending, seg_periods, ran, seg_dt = [], 0, 0, 0.0
+  pending, seg_periods, ran, seg_dt = [], 0, 0, first_seg_s
   while done < n_total and (max_periods is None or ran < max_periods):
     if deadline is not None and seg_periods == 0 and time.time() + seg_dt > deadline:
       run.log(f"[{run.robot}] stopping at period {done}/{n_total}: another segment would pass "
@@ -252,6 +252,19 @@ def _export(run: _Run, state, record: dict, env, done: int):
                   done * run.config.eval_every)
   except ValueError as e:
     run.log(f"[{run.robot}] policy not exported: {e}")
+
+
+def _segment_estimate(run: _Run, segment_evals: int, device) -> float:
+  """Seconds a segment took in the folder's last call (its timing.json) on the same device;
+  0 when there is none. A resumed call has no segment of its own yet to judge the deadline by."""
+  try:
+    with open(os.path.join(run.run_dir, "timing.json")) as f:
+      t = json.load(f)
+    if t.get("device") != device or not t.get("periods_this_call"):
+      return 0.0
+    return float(t["us_per_training_step"]) * 1e-6 * run.td3.period_steps * segment_evals
+  except (OSError, ValueError, TypeError, KeyError):
+    return 0.0
 
 
 def _write_timing(run: _Run, wall_s, compile_s, ran, run_s, device):
@@ -351,13 +364,16 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
 
     run_t0 = time.time()
     deadline = None if max_minutes is None else t0 + 60.0 * max_minutes
+    first_seg_s = (_segment_estimate(run, segment_evals, record["device"])
+                   if restored is not None and deadline is not None else 0.0)
     state, done, rows, ran = _train_periods(run, state, done, rows, segment_evals, max_periods,
                                             mngr if checkpoint else None, checkpoint_buffer,
-                                            deadline)
+                                            deadline, first_seg_s)
     run_s = time.time() - run_t0
     df = run.write_curves(rows)
     _export(run, state, record, env_obj, done)
-    _write_timing(run, time.time() - t0, compile_s, ran, run_s, record["device"])
+    if ran:          # a call that trained nothing keeps the last call's timing (its estimate)
+      _write_timing(run, time.time() - t0, compile_s, ran, run_s, record["device"])
     run_info.finish(run_dir, done)
   finally:
     if mngr is not None:
