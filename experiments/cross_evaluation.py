@@ -56,8 +56,8 @@ def check_values(factor, train_values, test_values):
 
 
 def _commit() -> str:
-  """The code's commit (run_info.git_state), marked when its checkout had changes."""
-  git = run_info.git_state()
+  """The code's commit (run_info.source_state), marked when its checkout had changes."""
+  git = run_info.source_state()
   if git["commit"] is None:
     return "? (not a git checkout)"
   return git["commit"][:9] + (" with uncommitted changes" if git["dirty"] else "")

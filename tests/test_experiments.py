@@ -28,7 +28,7 @@ def test_cross_evaluation_table(tmp_path):
   assert set(df.train_value) == {1.0, 0.5} and set(df.test_value) == {1.0, 0.25}
   assert np.all(np.isfinite(df.test_return))
   assert "| 0.5 |" in md and (tmp_path / "ce" / "cross_eval.md").exists()
-  assert f"at commit {run_info.git_state()['commit'][:9]}" in md      # this checkout's commit
+  assert f"at commit {run_info.source_state()['commit'][:9]}" in md      # this checkout's commit
   assert (tmp_path / "ce" / "run_info.json").exists()
 
 

@@ -12,9 +12,9 @@ A call that finds the run finished writes nothing. Each record holds:
     command, cwd                sys.argv and the working directory
     hostname, python, platform
     git                         {"commit", "dirty", "changes", "checkout"} of the git checkout the
-                                package was imported from; all None when it is not one (an
-                                installed wheel), except commit, which is then
-                                $ENVDESIGN_COMMIT where that is set (COMMIT_ENV)
+                                package was imported from, as it was at import; all None when
+                                it is not one (an installed wheel), except commit, which is
+                                then $ENVDESIGN_COMMIT where that is set (COMMIT_ENV)
     packages                    versions of the packages the numbers depend on (None: absent)
     env                         XLA_FLAGS and the other JAX / XLA settings of the environment
     jax_config                  the jax.config values that change numerics or compilation
@@ -80,6 +80,16 @@ def git_state(root: str = SOURCE_ROOT) -> dict:
           "checkout": root}
 
 
+# the checkout's state when this module was imported, i.e. of the code this process runs
+_SOURCE_STATE = git_state()
+
+
+def source_state() -> dict:
+  """git_state() of this package's checkout as it was when the package was imported: a commit
+  or an edit made while a long call trains (a study runs for hours) is not the code it runs."""
+  return {k: list(v) if isinstance(v, list) else v for k, v in _SOURCE_STATE.items()}
+
+
 def package_versions(names=PACKAGES) -> dict:
   out = {}
   for name in names:
@@ -104,7 +114,7 @@ def record(started: float, periods_at_start: int) -> dict:
       "ended_utc": None, "periods_at_start": int(periods_at_start), "periods_at_end": None,
       "command": list(sys.argv), "cwd": os.getcwd(), "hostname": socket.gethostname(),
       "python": platform.python_version(), "platform": platform.platform(),
-      "git": git_state(), "packages": package_versions(), "env": env,
+      "git": source_state(), "packages": package_versions(), "env": env,
       "jax_config": {k: getattr(jax.config, k) for k in JAX_CONFIG},
       "devices": [{"id": d.id, "platform": d.platform, "kind": d.device_kind,
                    "process": d.process_index} for d in jax.devices()],

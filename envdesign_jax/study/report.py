@@ -27,8 +27,9 @@ MIN_SEEDS = 3       # fewer seeds: a finding states the gap but no direction
 
 def commit() -> str:
   """``<sha>`` (and whether dirty) of the code this runs from, as run_info.json records it
-  (run_info.git_state: the checkout the package was imported from, else $ENVDESIGN_COMMIT)."""
-  g = run_info.git_state()
+  (run_info.source_state: the checkout the package was imported from, as it was then, else
+  $ENVDESIGN_COMMIT)."""
+  g = run_info.source_state()
   if g["commit"] is None:
     return f"unknown (no git checkout; set ${run_info.COMMIT_ENV})"
   if g["checkout"] is None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 
@@ -136,3 +137,33 @@ def test_a_run_restarted_from_nothing_starts_afresh(tmp_path):
   assert len(records) == 1, records
   assert records[0]["started_utc"] >= first["started_utc"] and records[0] != first
   assert records[0]["periods_at_start"] == 0 and records[0]["periods_at_end"] == 1
+
+
+def test_the_record_names_the_code_imported_not_a_later_commit(checkout):
+  """A study trains for hours in one process; a commit or an edit made meanwhile is not the code
+  it runs. A process imports the package from a checkout; the checkout then gets a new commit
+  and an edit; the record still names the imported commit, clean, and git_state the new one."""
+  root, first = checkout
+  shutil.rmtree(root / "envdesign_jax")
+  shutil.copytree(os.path.join(run_info.SOURCE_ROOT, "envdesign_jax"), root / "envdesign_jax",
+                  ignore=shutil.ignore_patterns("__pycache__"))
+  _sh(root, "git", "add", ".")
+  _sh(root, "git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "code")
+  imported = _sh(root, "git", "log", "-1", "--format=%H")
+  where = repr(str(root))
+  script = (
+      "import json, subprocess, time\n"
+      "from envdesign_jax.run import run_info\n"
+      f"assert run_info.SOURCE_ROOT == {where}, run_info.SOURCE_ROOT\n"
+      f"sh = lambda *a: subprocess.run(a, cwd={where}, check=True, capture_output=True)\n"
+      "open('README.md', 'w').write('later\\n')\n"
+      "sh('git', '-c', 'user.name=t', '-c', 'user.email=t@t', 'commit', '-qam', 'later')\n"
+      "open('README.md', 'w').write('edited\\n')\n"
+      "print(json.dumps([run_info.record(time.time(), 0)['git'], run_info.git_state()]))\n"
+  )
+  out = subprocess.run([sys.executable, "-c", script], cwd=root, capture_output=True, text=True,
+                       env={**os.environ, "PYTHONPATH": str(root), "JAX_PLATFORMS": "cpu"})
+  assert out.returncode == 0, out.stderr
+  rec, now = json.loads(out.stdout.splitlines()[-1])
+  assert rec == {"commit": imported, "dirty": False, "changes": [], "checkout": str(root)}
+  assert now["commit"] not in (imported, first) and now["dirty"] is True
