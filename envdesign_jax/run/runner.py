@@ -295,7 +295,8 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
   segment_evals: evaluation periods between checkpoints / CSV / plot / progress lines.
   max_periods: stop after this many periods in this call (the run resumes later from its
   checkpoint); None runs to the end. max_minutes: stop at the last segment boundary that keeps
-  this call (compile included) within that many minutes of wall time. curriculum,
+  this call (compile included) within that many minutes of wall time (a resumed call judges its
+  first segment by the folder's timing.json from the last call on the same device). curriculum,
   representation and devices (default: every device; the seeds are split over them): see
   get_program and BatchedProgram. progress_fn(env_steps, metrics): called after every
   evaluation with that evaluation's metrics ([condition, seed] arrays; see run.progress).
