@@ -1,11 +1,14 @@
 """python -m envdesign_jax.study SECTION[,SECTION...]|all [--robots R,R] [--budget STEPS]
-[--seeds N] [--out DIR] [--preset full|small] [--max-minutes M]; --list shows the sections.
+[--seeds N] [--out DIR] [--preset full|small] [--max-minutes M] [--conditions NAME,NAME];
+--list shows the sections and their conditions.
 
 Defaults: the paper's budget (1M env steps, 10 seeds 0..9, the study's TD3 settings: preset
 full). Several sections named together train together: a run they share (every baseline) is
 trained once, and conditions sharing a static config are one program. Writes <out>/<section>/
 (curves.csv, figure.png, table.md/csv, findings.json, README.md), <out>/runs/<robot>/ (the run
-folders) and <out>/STUDY.md. Rerunning trains only what is missing.
+folders) and <out>/STUDY.md. Rerunning trains only what is missing; --conditions trains only
+the named conditions (the outputs still cover every condition and say which are missing), so a
+section can be trained in parts that each fit the time at hand.
 """
 from __future__ import annotations
 
@@ -16,7 +19,7 @@ import sys
 import time
 
 from envdesign_jax.robots import ROBOTS
-from envdesign_jax.study.runner import run_sections
+from envdesign_jax.study.runner import check_conditions, run_sections
 from envdesign_jax.study.sections import SECTIONS, get_sections
 from envdesign_jax.study.train import Settings
 from envdesign_jax.td3 import PRESETS
@@ -55,6 +58,8 @@ def build_parser() -> argparse.ArgumentParser:
                  help="checkpoints hold the networks only (small); a cut-off run restarts")
   p.add_argument("--phase-period-fallback", type=float, default=None,
                  help="phase period T (s) where the baseline's gait gives none (tiny runs)")
+  p.add_argument("--conditions", default=None,
+                 help="train only these conditions (names as --list gives them, comma separated)")
   p.add_argument("--report-only", action="store_true", help="rewrite the outputs, train nothing")
   return p
 
@@ -92,11 +97,14 @@ def main(argv=None) -> int:
     if args.max_minutes is not None and not args.max_minutes > 0:
       raise ValueError(f"--max-minutes must be > 0, got {args.max_minutes}")
     s = settings_from_args(args, log=lambda m: print(m, flush=True))
+    only = None if args.conditions is None else tuple(
+        n.strip() for n in args.conditions.split(",") if n.strip())
+    check_conditions(sections, robots, s.config.total_steps, only)
   except ValueError as e:
     p.error(str(e))
   command = "python -m envdesign_jax.study " + " ".join(
       shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))
-  run_sections(sections, robots, s, command, train=not args.report_only)
+  run_sections(sections, robots, s, command, train=not args.report_only, only=only)
   print(f"wrote {', '.join(f'{s.out}/{sec.name}' for sec in sections)} and {s.out}/STUDY.md")
   return 0
 

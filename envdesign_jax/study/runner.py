@@ -39,6 +39,20 @@ def _plan(sections, robots, s: Settings) -> list[Entry]:
   return entries
 
 
+def check_conditions(sections, robots, budget: int, names) -> tuple[str, ...] | None:
+  """``names`` (condition names to train, or None for all) checked against the conditions of
+  ``sections`` on ``robots``: a clear error naming any that none of them has."""
+  if names is None:
+    return None
+  have = list(dict.fromkeys(c.name for sec in sections for r in robots or sec.robots
+                            for c in sec.conditions(r, budget)))
+  bad = [n for n in names if n not in have]
+  if bad or not names:
+    raise ValueError(f"unknown condition(s) {bad or list(names)} for these sections and "
+                     f"robots; conditions: {have}")
+  return tuple(names)
+
+
 def _stage_file(s: Settings, section: str) -> str:
   return os.path.join(s.out, section, "stages.json")
 
@@ -190,17 +204,22 @@ def collect(sec_name: str, entries, s: Settings) -> tuple[pd.DataFrame, list[dic
 
 
 def run_sections(sections: list[Section], robots, s: Settings, command: str,
-                 train: bool = True) -> dict:
-  """Trains what is missing of ``sections`` (on ``robots``, default each section's own), then
-  writes every section's outputs and STUDY.md. Returns {section: (curves, status)}."""
+                 train: bool = True, only=None) -> dict:
+  """Trains what is missing of ``sections`` (on ``robots``, default each section's own; of the
+  conditions named in ``only`` if given), then writes every section's outputs, over all their
+  conditions, and STUDY.md. Returns {section: (curves, status)}."""
+  only = check_conditions(sections, robots, s.config.total_steps, only)
   entries = _plan(sections, robots, s)
+
+  def jobs():
+    return [e.job for e in entries if e.job is not None and (only is None or e.cond.name in only)]
   taken = {}
   if train:
-    taken = train_jobs([e.job for e in entries if e.job is not None], s)
+    taken = train_jobs(jobs(), s)
   _resolve(entries, sections, s)
   if train:   # only the jobs the stages have just made possible: no group the first pass took
     # up (stopped at the deadline, diverged, ...) is taken up again past --max-minutes
-    train_jobs([e.job for e in entries if e.job is not None], s, skip=taken)
+    train_jobs(jobs(), s, skip=taken)
   out = {}
   for sec in sections:
     gen = _generalisation(sec, entries, s) if sec.generalisation else None

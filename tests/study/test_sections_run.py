@@ -16,6 +16,7 @@ import pytest
 from envdesign_jax.run import run_info
 from envdesign_jax.study import SECTIONS, Settings, run_sections
 from envdesign_jax.study import train as study_train
+from envdesign_jax.study.__main__ import main as study_main
 from envdesign_jax.td3 import TD3Config
 
 TINY = TD3Config(total_steps=400, start_steps=200, eval_every=200, eval_episodes=2,
@@ -110,6 +111,42 @@ def test_a_program_stopped_by_the_deadline_is_not_taken_up_again(tmp_path, monke
   run_sections([SECTIONS["termination"]], ["hopper"],
                _settings(tmp_path, deadline=time.time() + 600), "cmd stopped")
   assert len(calls) == 1 and 0 < calls[0][1] <= 10
+
+
+TINY_ARGS = ["--robots", "hopper", "--budget", "400", "--seeds", "2", "--start-steps", "200",
+             "--eval-every", "200", "--eval-episodes", "2", "--hidden", "16,16",
+             "--segment-evals", "1"]
+
+
+def test_conditions_trains_only_the_named_ones_and_reports_the_rest(tmp_path, monkeypatch):
+  """--conditions: the named conditions (a fixed limit and a curriculum) train as one program,
+  nothing else trains, and the section's outputs still list every condition, the rest as not
+  started."""
+  calls = []
+
+  def stopped(robot, config, seeds, path, **kw):
+    calls.append(kw["conditions"])
+    return types.SimpleNamespace(finished=False)
+  monkeypatch.setattr(study_train, "train_run", stopped)
+  study_main(["torque_limits", *TINY_ARGS, "--out", str(tmp_path),
+              "--conditions", "lambda=0.6, torque curriculum 1.6->1"])
+  assert calls == [[{"torque_scale": 0.6},
+                    {"curriculum_torque_scale": "linear:1.6:1.0:0.0:200.0"}]]
+  readme = (tmp_path / "torque_limits" / "README.md").read_text()
+  n = len(SECTIONS["torque_limits"].conditions("hopper", 400))
+  assert f"{n} of {n} condition(s) not finished" in readme
+  assert "| hopper | lambda=1.6 | not started |" in readme
+
+
+def test_an_unknown_condition_is_refused_before_anything_is_written(tmp_path, monkeypatch, capsys):
+  monkeypatch.setattr(study_train, "train_run", lambda *a, **k: pytest.fail("trained"))
+  with pytest.raises(SystemExit) as e:
+    study_main(["torque_limits", *TINY_ARGS, "--out", str(tmp_path / "out"),
+                "--conditions", "lambda=0.6,lambda=0.7"])
+  assert e.value.code == 2
+  err = capsys.readouterr().err
+  assert "unknown condition(s) ['lambda=0.7']" in err and "'torque curriculum 1.6->1'" in err
+  assert not (tmp_path / "out").exists()
 
 
 def test_torque_limits_with_its_curricula_is_one_program(tmp_path):
