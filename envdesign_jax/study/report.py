@@ -181,7 +181,8 @@ def _readme(sec, status, s, commands, stage_info, t_md, gen_md, prov) -> str:
            "", "## Status", "",
            ("Every condition finished." if not missing else
             f"{len(missing)} of {len(status)} condition(s) not finished (cut off or waiting); "
-            "rerunning the command trains only what is missing."), "",
+            "rerunning the command (without --conditions, which trains only the conditions "
+            "it names) trains only what is missing."), "",
            "| robot | condition | status | run folder |", "|---|---|---|---|"]
   lines += [f"| {r['robot']} | {r['condition']} | {r['status']} | {r['folder']} |"
             for r in status]
