@@ -228,7 +228,8 @@ def write_section(sec, curves: pd.DataFrame, status: list[dict], s, command: str
   t_md = table_markdown(t)
   with open(os.path.join(d, "table.md"), "w") as f:
     f.write(t_md)
-  gen_md = generalisation_markdown(generalisation) if generalisation is not None else ""
+  cross = sec.generalisation if generalisation is not None else None
+  gen_md = generalisation_markdown(generalisation, cross) if cross else ""
   if gen_md:
     with open(os.path.join(d, "generalisation.md"), "w") as f:
       f.write(gen_md)
@@ -242,7 +243,8 @@ def write_section(sec, curves: pd.DataFrame, status: list[dict], s, command: str
                "devices": prov.get("devices", []), "command": commands[-1],
                "commands": commands,
                "findings": fs, "lines": [finding_line(x) for x in fs] +
-               [f"{x} (generalisation)" for x in generalisation_lines(generalisation)],
+               ([f"{x} (generalisation)" for x in generalisation_lines(generalisation, cross)]
+                if cross else []),
                "missing": [f"{r['robot']} {r['condition']}: {r['status']}" for r in status
                            if r["status"] != "finished"]}, f, indent=2)
   with open(os.path.join(d, "README.md"), "w") as f:

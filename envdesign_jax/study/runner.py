@@ -139,17 +139,19 @@ def _merge_rows(old: pd.DataFrame, new: pd.DataFrame, robots) -> pd.DataFrame:
 
 
 def _generalisation(sec: Section, entries, s: Settings) -> pd.DataFrame | None:
-  """Every finished kappa policy tested on every kappa of the section (one program per folder);
-  cached in <section>/generalisation.csv (rows keyed by robot, run folder and condition) and
-  redone only when rows are missing. Returns this call's robots' rows; the file keeps those of
-  the other robots too."""
+  """Every finished policy of a condition that sets the cross-test's factor, tested on every such
+  value of the section (one program per folder); cached in <section>/generalisation.csv (rows
+  keyed by robot, run folder and condition) and redone only when rows are missing. Returns this
+  call's robots' rows; the file keeps those of the other robots too."""
+  factor = sec.generalisation.factor
   path = os.path.join(s.out, sec.name, "generalisation.csv")
   old = pd.read_csv(path) if os.path.isfile(path) else pd.DataFrame()
   frames = []
   robots = list(dict.fromkeys(e.robot for e in entries if e.section == sec.name))
   for robot in robots:
-    mine = [e for e in entries if e.section == sec.name and e.robot == robot and e.job]
-    values = [float(e.cond.options["kappa"]) for e in mine]
+    mine = [e for e in entries if e.section == sec.name and e.robot == robot and e.job
+            and factor in e.cond.options]
+    values = [float(e.cond.options[factor]) for e in mine]
     done = {}
     for e in mine:
       f = locate(e.job, s.out, s.config, s.seeds)
@@ -163,7 +165,7 @@ def _generalisation(sec: Section, entries, s: Settings) -> pd.DataFrame | None:
         frames.append(have)
         continue
       try:
-        df = stages.cross_test(f, [e.job for e in es], "kappa", values, s.config.eval_episodes)
+        df = stages.cross_test(f, [e.job for e in es], factor, values, s.config.eval_episodes)
       except ValueError as e:         # e.g. a folder unpacked without its checkpoints
         s.log and s.log(f"[study] generalisation of {f.path} skipped: {e}")
         continue
@@ -171,7 +173,7 @@ def _generalisation(sec: Section, entries, s: Settings) -> pd.DataFrame | None:
       frames.append(df.assign(robot=robot, folder=folder, condition=df.condition.map(names),
                               train_value=df.condition.map(
                                   {condition_label(dict(e.job.traced)):
-                                   float(e.cond.options["kappa"]) for e in es})))
+                                   float(e.cond.options[factor]) for e in es})))
   if not frames:
     return None
   out = pd.concat(frames, ignore_index=True)

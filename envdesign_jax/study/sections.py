@@ -16,6 +16,8 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 
+from envdesign_jax.study.generalisation import ISD, CrossTest
+
 PERIOD = "<estimated from the baseline's gait>"
 BASELINE = "<the baseline's trained actor>"
 
@@ -46,7 +48,7 @@ class Section:
   reference: str
   build: Callable[[str, int], list[Condition]]
   about: str
-  generalisation: bool = False     # the ISD table: every policy tested on every kappa
+  generalisation: CrossTest | None = None   # its fixed-value policies tested on every value
 
   def conditions(self, robot: str, budget: int) -> list[Condition]:
     conds = self.build(robot, budget)
@@ -55,6 +57,10 @@ class Section:
       raise AssertionError(f"section {self.name}: bad condition names {names}")
     return conds
 
+
+# each fixed-lambda policy run on the original robot: a policy trained on a stronger robot earns
+# more there, so its own curve does not tell whether it is a better policy for the original
+TORQUE = CrossTest("torque_scale", "lambda", 1.0, "lambda = 1", lines=("at_reference",))
 
 ALL_ROBOTS = ("hopper", "walker2d", "halfcheetah", "ant", "humanoid")
 
@@ -118,7 +124,7 @@ SECTIONS = {s.name: s for s in (
             "kappa=0", _isd,
             "joints ~ U(kappa lo, kappa hi) of each joint's range at reset (kappa = 0: the "
             "original U(-0.1, 0.1)); the generalisation table tests every kappa-trained policy "
-            "and the kappa = 0 policy on every kappa", generalisation=True),
+            "and the kappa = 0 policy on every kappa", generalisation=ISD),
     Section("representation", "State representation",
             ("hopper", "halfcheetah", "walker2d", "ant", "humanoid"), "baseline",
             _representation,
@@ -146,7 +152,9 @@ SECTIONS = {s.name: s for s in (
             "every torque limit times lambda; a torque-limit curriculum from 1.6 to 1 and an "
             "ISD curriculum from kappa 1 to 0 (linear over the first half of the budget), "
             "against the fixed conditions (the paper discusses these but shows no TD3 runs); "
-            "every policy, the fixed kappa = 1 one included, is tested at kappa = 0"),
+            "every policy, the fixed kappa = 1 one included, is tested at kappa = 0; the "
+            "cross-test runs every fixed-lambda policy on every lambda, the original robot "
+            "(lambda = 1) included", generalisation=TORQUE),
 )}
 
 

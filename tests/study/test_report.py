@@ -14,9 +14,11 @@ import pytest
 from envdesign_jax.run import condition_label
 from envdesign_jax.study import SECTIONS, report, runner
 from envdesign_jax.study.generalisation import (
+  CrossTest,
+  at_reference,
   generalisation_lines,
   generalisation_markdown,
-  matching_vs_narrow,
+  matching_vs_reference,
 )
 from envdesign_jax.study.train import Settings
 from envdesign_jax.td3 import TD3Config
@@ -93,15 +95,39 @@ def test_generalisation_pairs_matching_and_narrow_policies_by_seed():
         rows.append({"robot": "hopper", "seed": seed, "train_value": train, "test_value": test,
                      "test_return": ret})
   df = pd.DataFrame(rows)
-  pairs = matching_vs_narrow(df)
-  at = pairs[pairs.test_value == 0.5]
-  assert list(at.matching) == [55.0, 56.0] and list(at.narrow) == [5.0, 6.0]
+  pairs = matching_vs_reference(df)
+  at = pairs[pairs.value == 0.5]
+  assert list(at.policy) == [55.0, 56.0] and list(at.reference) == [5.0, 6.0]
   md = generalisation_markdown(df)
   assert "| 0.5 | 55.5 [55.0, 56.0] | 5.5 [5.0, 6.0] | 50.0 [50.0, 50.0] |" in md
   assert "| 0.5 | 50.5 | 55.5 |" in md                    # trained 0.5, tested 0 and 0.5
   (line,) = generalisation_lines(df, min_seeds=2)
   assert line == ("hopper: tested at kappa = 0.5, trained at it vs trained at kappa = 0: the "
                   "matching policy scores higher (+50.0, 95% CI +50.0 to +50.0); 2 seeds")
+
+
+def test_torque_cross_test_compares_each_lambda_policy_on_the_original_robot():
+  """The torque section's cross-test: each lambda policy tested at lambda = 1 against the
+  lambda = 1 policy, paired by seed (hand-made returns: 100 train + 10 test + seed, so at
+  lambda = 1 the lambda = 1.6 policy is ahead by 60 and the lambda = 0.6 one behind by 40)."""
+  rows = [{"robot": "hopper", "seed": seed, "train_value": tr, "test_value": te,
+           "test_return": 100 * tr + 10 * te + seed}
+          for seed in range(3) for tr in (0.6, 1.0, 1.6) for te in (0.6, 1.0, 1.6)]
+  df = pd.DataFrame(rows)
+  pairs = at_reference(df, 1.0)
+  hi = pairs[pairs.value == 1.6]
+  assert list(hi.policy) == [170.0, 171.0, 172.0] and list(hi.reference) == [110.0, 111.0, 112.0]
+  cross = CrossTest("torque_scale", "lambda", 1.0, "lambda = 1", lines=("at_reference",))
+  low, high = generalisation_lines(df, cross)
+  assert low == ("hopper: tested at lambda = 1, trained at lambda = 0.6 vs trained at lambda = 1: "
+                 "the lambda = 1 policy scores higher (-40.0, 95% CI -40.0 to -40.0); 3 seeds")
+  assert high.startswith("hopper: tested at lambda = 1, trained at lambda = 1.6 vs trained at "
+                         "lambda = 1: the lambda = 1.6 policy scores higher (+60.0")
+  md = generalisation_markdown(df, cross)
+  assert "| 1.6 | 171.0 [170.0, 172.0] | 111.0 [110.0, 112.0] | 60.0 [60.0, 60.0] |" in md
+  assert "| 0.6 | 67.0 | 71.0 | 77.0 |" in md           # trained 0.6 on every test lambda
+  with pytest.raises(ValueError, match=r"'both'.*allowed: \['matching', 'at_reference'\]"):
+    CrossTest("torque_scale", "lambda", 1.0, "lambda = 1", lines=("both",))
 
 
 def test_two_seeds_give_a_gap_but_no_direction():

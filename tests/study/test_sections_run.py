@@ -160,6 +160,19 @@ def test_torque_limits_with_its_curricula_is_one_program(tmp_path):
   conds = json.load(open(folder / "config.json"))["conditions"]
   assert {"curriculum_torque_scale": "linear:1.6:1.0:0.0:200.0"} in conds
   assert {"curriculum_kappa": "linear:1.0:0.0:0.0:200.0"} in conds
+  # the cross-test: the five fixed-lambda policies (no curriculum, no kappa condition) each run
+  # on every lambda; the test lambda reaches the env (a policy's returns differ across it)
+  gen = pd.read_csv(tmp_path / "torque_limits" / "generalisation.csv")
+  lambdas = {0.6, 0.8, 1.0, 1.2, 1.6}
+  assert len(gen) == 5 * 5 * len(SEEDS) and gen.test_return.notna().all()
+  assert set(gen.train_value) == lambdas and set(gen.test_value) == lambdas
+  assert set(gen.condition) == {f"lambda={x:g}" for x in lambdas}
+  spread = gen.groupby(["train_value", "seed"]).test_return.nunique()
+  assert (spread > 1).all(), spread
+  lines = [x for x in json.load(open(tmp_path / "torque_limits" / "findings.json"))["lines"]
+           if x.endswith("(generalisation)")]
+  assert len(lines) == 4 and all("tested at lambda = 1, trained at lambda = " in x for x in lines)
+  assert "Tested at lambda = 1:" in (tmp_path / "torque_limits" / "generalisation.md").read_text()
 
 
 @pytest.mark.slow
