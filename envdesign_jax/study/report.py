@@ -163,7 +163,7 @@ def _here() -> str:
   return ", ".join(f"{d.platform}:{d.device_kind}" for d in jax.devices())
 
 
-def _readme(sec, status, s, commands, stage_info, t_md, gen_md, prov) -> str:
+def _readme(sec, status, s, commands, stage_info, t_md, gen_md, prov, skipped=()) -> str:
   missing = [r for r in status if r["status"] != "finished"]
   trained = (["- commit that trained the runs: " + ", ".join(prov["commits"]),
               "- device(s) that trained them: " + ", ".join(prov["devices"]),
@@ -205,8 +205,9 @@ def _readme(sec, status, s, commands, stage_info, t_md, gen_md, prov) -> str:
             "the curve = the trapezoid of the test return over env steps / the step span (the "
             f"mean return over training); mean over seeds and {LEVEL:.0%} percentile-bootstrap "
             "CI. Finished runs only.", "", t_md]
-  if gen_md:
-    lines += ["## Generalisation", "", gen_md]
+  if gen_md or skipped:
+    lines += ["## Generalisation", ""] + [f"- {x}" for x in skipped] + ([""] if skipped else [])
+    lines += [gen_md] if gen_md else []
   lines += ["## Files", "", "curves.csv (every run, tidy), figure.png, table.md, table.csv, "
             "findings.json" + (", generalisation.csv, generalisation.md" if gen_md else "") +
             "; the run folders are under ../runs/<robot>/ (shared by the sections).", ""]
@@ -215,9 +216,10 @@ def _readme(sec, status, s, commands, stage_info, t_md, gen_md, prov) -> str:
 
 def write_section(sec, curves: pd.DataFrame, status: list[dict], s, command: str,
                   stage_info: dict | None = None, generalisation: pd.DataFrame | None = None,
-                  trained: bool = True):
+                  trained: bool = True, not_cross_tested=()):
   """Writes the section's outputs (module docstring); ``command``: this call's command line,
-  ``trained``: whether it trained (a --report-only call keeps the earlier commands' record)."""
+  ``trained``: whether it trained (a --report-only call keeps the earlier commands' record);
+  ``not_cross_tested``: a line per finished run folder the cross-test could not read."""
   d = os.path.join(s.out, sec.name)
   os.makedirs(d, exist_ok=True)
   curves.to_csv(os.path.join(d, "curves.csv"), index=False)
@@ -248,7 +250,8 @@ def write_section(sec, curves: pd.DataFrame, status: list[dict], s, command: str
                "missing": [f"{r['robot']} {r['condition']}: {r['status']}" for r in status
                            if r["status"] != "finished"]}, f, indent=2)
   with open(os.path.join(d, "README.md"), "w") as f:
-    f.write(_readme(sec, status, s, commands, stage_info, t_md, gen_md, prov))
+    f.write(_readme(sec, status, s, commands, stage_info, t_md, gen_md, prov,
+                    list(not_cross_tested)))
 
 
 def write_study(out: str):

@@ -138,15 +138,16 @@ def _merge_rows(old: pd.DataFrame, new: pd.DataFrame, robots) -> pd.DataFrame:
   return pd.concat([keep, new], ignore_index=True) if len(keep) else new
 
 
-def _generalisation(sec: Section, entries, s: Settings) -> pd.DataFrame | None:
+def _generalisation(sec: Section, entries, s: Settings) -> tuple[pd.DataFrame | None, list]:
   """Every finished policy of a condition that sets the cross-test's factor, tested on every such
   value of the section (one program per folder); cached in <section>/generalisation.csv (rows
   keyed by robot, run folder and condition) and redone only when rows are missing. Returns this
-  call's robots' rows; the file keeps those of the other robots too."""
+  call's robots' rows (the file keeps those of the other robots too) and a line for every
+  finished folder that could not be tested."""
   factor = sec.generalisation.factor
   path = os.path.join(s.out, sec.name, "generalisation.csv")
   old = pd.read_csv(path) if os.path.isfile(path) else pd.DataFrame()
-  frames = []
+  frames, skipped = [], []
   robots = list(dict.fromkeys(e.robot for e in entries if e.section == sec.name))
   for robot in robots:
     mine = [e for e in entries if e.section == sec.name and e.robot == robot and e.job
@@ -168,6 +169,9 @@ def _generalisation(sec: Section, entries, s: Settings) -> pd.DataFrame | None:
         df = stages.cross_test(f, [e.job for e in es], factor, values, s.config.eval_episodes)
       except ValueError as e:         # e.g. a folder unpacked without its checkpoints
         s.log and s.log(f"[study] generalisation of {f.path} skipped: {e}")
+        skipped.append(f"{robot} {', '.join(x.cond.name for x in es)} "
+                       f"({os.path.relpath(f.path, s.out)}): not tested, "
+                       + str(e).replace(f.path, "the folder"))
         continue
       names = {condition_label(dict(e.job.traced)): e.cond.name for e in es}
       frames.append(df.assign(robot=robot, folder=folder, condition=df.condition.map(names),
@@ -175,11 +179,11 @@ def _generalisation(sec: Section, entries, s: Settings) -> pd.DataFrame | None:
                                   {condition_label(dict(e.job.traced)):
                                    float(e.cond.options[factor]) for e in es})))
   if not frames:
-    return None
+    return None, skipped
   out = pd.concat(frames, ignore_index=True)
   os.makedirs(os.path.dirname(path), exist_ok=True)
   _merge_rows(old, out, robots).to_csv(path, index=False)
-  return out
+  return out, skipped
 
 
 def collect(sec_name: str, entries, s: Settings) -> tuple[pd.DataFrame, list[dict]]:
@@ -224,11 +228,11 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
     train_jobs(jobs(), s, skip=taken)
   out = {}
   for sec in sections:
-    gen = _generalisation(sec, entries, s) if sec.generalisation else None
+    gen, skipped = _generalisation(sec, entries, s) if sec.generalisation else (None, [])
     curves, status = collect(sec.name, entries, s)
     info = _read_json(_stage_file(s, sec.name))
     report.write_section(sec, curves, status, s, command, stage_info=info, generalisation=gen,
-                         trained=train)
+                         trained=train, not_cross_tested=skipped)
     out[sec.name] = (curves, status)
   report.write_study(s.out)
   return out

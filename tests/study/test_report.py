@@ -160,7 +160,9 @@ def test_generalisation_cache_is_keyed_by_run_folder_and_keeps_other_robots(tmp_
 
   def gen(robot, folder):
     where[robot] = folder
-    return runner._generalisation(sec, runner._plan([sec], [robot], s), s)
+    rows, skipped = runner._generalisation(sec, runner._plan([sec], [robot], s), s)
+    assert skipped == []
+    return rows
 
   n_hopper = 8 * 8 * 2                            # 8 trained kappas x 8 test kappas x 2 seeds
   first = gen("hopper", "budget300k")
@@ -175,6 +177,16 @@ def test_generalisation_cache_is_keyed_by_run_folder_and_keeps_other_robots(tmp_
   assert csv.groupby("robot").size().to_dict() == {"hopper": n_hopper, "walker2d": n_hopper}
   assert set(csv[csv.robot == "hopper"].folder) == {"budget1M"}
   assert set(csv[csv.robot == "hopper"].test_return) == {2.0}
+
+  def unreadable(folder, jobs, factor, values, n_episodes):
+    raise ValueError("no checkpoints in it")
+  monkeypatch.setattr(runner.stages, "cross_test", unreadable)
+  where["hopper"] = "copied"                      # a finished folder without its policies
+  rows, skipped = runner._generalisation(sec, runner._plan([sec], ["hopper"], s), s)
+  assert rows is None and len(skipped) == 1
+  assert skipped[0].startswith("hopper kappa=0, kappa=0.2,") and skipped[0].endswith(
+    "(runs/hopper/copied): not tested, no checkpoints in it")
+  assert set(pd.read_csv(tmp_path / "isd" / "generalisation.csv").folder) == {"budget1M", "w"}
 
 
 def test_readme_and_findings_name_the_commit_and_card_that_trained_the_runs(tmp_path):
