@@ -12,8 +12,9 @@ import pandas as pd
 
 from envdesign_jax.run import condition_label, resolve_representation
 from envdesign_jax.run.files import write_json
+from envdesign_jax.run.representation import split_resolved
 from envdesign_jax.study import report, stages
-from envdesign_jax.study.jobs import job_curves, locate, make_job
+from envdesign_jax.study.jobs import job_curves, locate, make_job, scan
 from envdesign_jax.study.sections import BASELINE, PERIOD, Condition, Section
 from envdesign_jax.study.train import Settings, train_jobs
 
@@ -115,10 +116,38 @@ def _resolve(entries, sections, s: Settings):
       opts = {k: (float(period) if v == PERIOD else v) for k, v in opts.items()}
     rep = e.cond.representation
     if rep == BASELINE:
-      seed = info["seed"]
-      rep = resolve_representation(os.path.join(info["path"]) + f":{seed}")
+      rep, why = _baseline_actor(s.out, e.robot, info)
+      if rep is None:
+        e.note = why
+        continue
     e.job = make_job(e.robot, dataclasses.replace(e.cond, options=opts, representation=rep),
                      s.config)
+
+
+def _trained_on(out: str, robot: str, info: dict) -> str | None:
+  """The representation spec recorded by a finished run folder of ``robot`` that was trained on
+  the baseline actor ``info`` names (its folder's name and seed), or None. A spec pins an
+  absolute path: a results folder moved or copied without checkpoints still finds its runs."""
+  for folder in scan(out, robot):
+    spec = folder.record.get("representation")
+    if not folder.finished or not spec:
+      continue
+    run_dir, seed, _ = split_resolved(spec)
+    if os.path.basename(run_dir) == info["folder"] and seed == info["seed"]:
+      return spec
+  return None
+
+
+def _baseline_actor(out: str, robot: str, info: dict) -> tuple[str | None, str]:
+  """(spec, "") of the baseline actor ``info`` names: the one its finished runs recorded, else
+  pinned to the baseline's latest checkpoint; (None, why) when neither can be had."""
+  spec = _trained_on(out, robot, info)
+  if spec is not None:
+    return spec, ""
+  try:
+    return resolve_representation(f"{info['path']}:{info['seed']}"), ""
+  except ValueError as e:       # e.g. a folder unpacked without its checkpoints
+    return None, f"the baseline's policies cannot be read ({e})"
 
 
 def _cached_rows(old: pd.DataFrame, robot: str, folder: str, conditions, want: int):

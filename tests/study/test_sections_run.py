@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import time
 import types
 
@@ -195,6 +196,14 @@ def test_section_end_to_end(name, tmp_path):
     assert info["representation"].endswith(f":{info['seed']}")
     readme = (tmp_path / "representation" / "README.md").read_text()
     assert "baseline controller = seed" in readme
+    # moved, and copied without checkpoints (as results/ holds it): still every run finished
+    moved = tmp_path / "moved"
+    shutil.copytree(tmp_path, moved, ignore=shutil.ignore_patterns("checkpoints", "policy"))
+    run_sections([sec], ["hopper"], _settings(moved, phase_period_fallback=0.5), "cmd",
+                 train=False)
+    assert "Every condition finished." in (moved / "representation" / "README.md").read_text()
+    assert (moved / "representation" / "table.md").read_text() == \
+        (tmp_path / "representation" / "table.md").read_text()
   if name == "control_frequency":
     assert curves.run_folder.nunique() == 4
     ar3 = curves[curves.condition == "AR=3"].env_steps.max()
