@@ -18,7 +18,7 @@ import envdesign_jax.env as env_lib
 from envdesign_jax import curriculum as curriculum_lib
 from envdesign_jax.run.checkpoint import manager, restore_checkpoint, restore_latest, verify
 from envdesign_jax.run.conditions import condition_params
-from envdesign_jax.run.representation import resolve_representation, split_resolved
+from envdesign_jax.run.representation import relocate, resolve_representation, split_resolved
 from envdesign_jax.run.sharding import BatchedProgram
 from envdesign_jax.td3 import TD3, TD3Config, frozen_representation
 
@@ -114,13 +114,16 @@ def pretrained_representation(canonical: str, env=None, for_env=None, for_config
 
 def load_policies(run_dir: str, step: int | None = None, env=None):
   """(td3, agent [cond, seed, ...], record) from a run folder's checkpoint (latest by default).
-  ``env``: the Env object the run trained on when it was not a robot name."""
+  ``env``: the Env object the run trained on when it was not a robot name. A pre-trained
+  representation's source folder is found again beside ``run_dir`` if it was moved with it
+  (run.representation.relocate)."""
   with open(os.path.join(run_dir, "config.json")) as f:
     record = json.load(f)
   config = TD3Config.from_dict(record["td3"])
+  rep = record.get("representation")
   env, prog = get_program(record["robot"] if env is None else env,
                           record["env_kwargs"] if env is None else None, config,
-                          record.get("curriculum"), record.get("representation"))
+                          record.get("curriculum"), rep and relocate(rep, run_dir))
   td3 = prog.td3
   train_params, _, _ = condition_params(env, config, record["eval_kwargs"], record["conditions"])
   keys = jnp.stack([jax.random.PRNGKey(s) for s in record["seeds"]])

@@ -7,7 +7,8 @@ train as ONE program (a curriculum is a condition's traced ``curriculum_<factor>
 share the program of the fixed conditions): run.sweep's grouping (group_conditions), one run folder
 per group under ``<out>/runs/<robot>/``, named by the group's static options and a hash of what
 it holds. A job is done when some finished folder there holds it (same TD3 config, seeds and
-options): rerunning trains only what is missing.
+options; a pre-trained representation compared by the actor it names, not by where that lay:
+run.representation.actor_key): rerunning trains only what is missing, also in a moved tree.
 """
 from __future__ import annotations
 
@@ -21,6 +22,8 @@ import pandas as pd
 from envdesign_jax.factors import EnvConfig
 from envdesign_jax.run import condition_label, curriculum_specs, group_conditions, make_env
 from envdesign_jax.run.conditions import CURRICULUM_PREFIX
+from envdesign_jax.run.folder import identity_diff
+from envdesign_jax.run.representation import actor_key
 from envdesign_jax.run.sweep import STATIC_ENV_OPTIONS
 from envdesign_jax.study.sections import Condition
 from envdesign_jax.td3 import STATIC_FIELDS, TRACED_FIELDS, TD3Config
@@ -145,7 +148,8 @@ def folder_name(group: list[Job], base: TD3Config, seeds) -> str:
                    if k not in ("eval_every", "start_steps", "total_steps")) or "default"
   if j.representation:
     label += "+representation"
-  blob = json.dumps([j.record(base, seeds), [list(x.traced) for x in group]], sort_keys=True)
+  record = {**j.record(base, seeds), "representation": actor_key(j.representation)}
+  blob = json.dumps([record, [list(x.traced) for x in group]], sort_keys=True)
   return f"{label}-{hashlib.sha1(blob.encode()).hexdigest()[:8]}"
 
 
@@ -165,7 +169,7 @@ class Folder:
 
   def holds(self, job: Job, base: TD3Config, seeds) -> bool:
     want = job.record(base, seeds)
-    if any(json.loads(json.dumps(self.record.get(k))) != v for k, v in want.items()):
+    if [k for k in identity_diff(self.record, want) if k != "conditions"]:
       return False
     return dict(job.traced) in [json.loads(json.dumps(c)) for c in self.record["conditions"]]
 

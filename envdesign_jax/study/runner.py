@@ -10,11 +10,11 @@ import os
 
 import pandas as pd
 
-from envdesign_jax.run import condition_label, resolve_representation
+from envdesign_jax.run import condition_label
 from envdesign_jax.run.files import write_json
-from envdesign_jax.run.representation import split_resolved
+from envdesign_jax.run.representation import check_pinned
 from envdesign_jax.study import report, stages
-from envdesign_jax.study.jobs import job_curves, locate, make_job, scan
+from envdesign_jax.study.jobs import Job, job_curves, locate, make_job
 from envdesign_jax.study.sections import BASELINE, PERIOD, Condition, Section
 from envdesign_jax.study.train import Settings, train_jobs
 
@@ -80,17 +80,16 @@ def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: 
     seed = stages.best_seed(ref.job, folder)
     info = {"folder": os.path.basename(folder.path), "seed": seed,
             "representation": stages.representation_spec(ref.job, folder, seed)}
-    try:
-      if need_period:
+    if need_period:
+      try:
         info["period"] = stages.gait_period(ref.job, folder, seed)
-      else:
-        resolve_representation(info["representation"])       # names a missing checkpoint
-    except ValueError as e:       # e.g. a folder unpacked without its checkpoints
-      return {"waiting": f"the baseline's policies cannot be read ({e})"}
+      except ValueError as e:       # e.g. a folder unpacked without its checkpoints
+        return {"waiting": f"the baseline's policies cannot be read ({e})"}
     cache[robot] = info
     os.makedirs(os.path.dirname(_stage_file(s, sec.name)), exist_ok=True)
     write_json(_stage_file(s, sec.name), cache)
-  info["path"] = folder.path
+  # the checkpoint a finished run saves last: its evaluation periods (run.runner)
+  info.update(path=folder.path, final_step=folder.n_total - 1)
   return info
 
 
@@ -114,40 +113,27 @@ def _resolve(entries, sections, s: Settings):
                   f"({info['period']['reason']}); --phase-period-fallback gives one")
         continue
       opts = {k: (float(period) if v == PERIOD else v) for k, v in opts.items()}
-    rep = e.cond.representation
-    if rep == BASELINE:
-      rep, why = _baseline_actor(s.out, e.robot, info)
-      if rep is None:
-        e.note = why
-        continue
-    e.job = make_job(e.robot, dataclasses.replace(e.cond, options=opts, representation=rep),
-                     s.config)
+    if e.cond.representation == BASELINE:
+      e.job, e.note = _baseline_actor(s, e.robot, info, opts, e.cond)
+    else:
+      e.job = make_job(e.robot, dataclasses.replace(e.cond, options=opts), s.config)
 
 
-def _trained_on(out: str, robot: str, info: dict) -> str | None:
-  """The representation spec recorded by a finished run folder of ``robot`` that was trained on
-  the baseline actor ``info`` names (its folder's name and seed), or None. A spec pins an
-  absolute path: a results folder moved or copied without checkpoints still finds its runs."""
-  for folder in scan(out, robot):
-    spec = folder.record.get("representation")
-    if not folder.finished or not spec:
-      continue
-    run_dir, seed, _ = split_resolved(spec)
-    if os.path.basename(run_dir) == info["folder"] and seed == info["seed"]:
-      return spec
-  return None
-
-
-def _baseline_actor(out: str, robot: str, info: dict) -> tuple[str | None, str]:
-  """(spec, "") of the baseline actor ``info`` names: the one its finished runs recorded, else
-  pinned to the baseline's latest checkpoint; (None, why) when neither can be had."""
-  spec = _trained_on(out, robot, info)
-  if spec is not None:
-    return spec, ""
-  try:
-    return resolve_representation(f"{info['path']}:{info['seed']}"), ""
-  except ValueError as e:       # e.g. a folder unpacked without its checkpoints
-    return None, f"the baseline's policies cannot be read ({e})"
+def _baseline_actor(s: Settings, robot: str, info: dict, opts: dict,
+                    cond: Condition) -> tuple[Job | None, str]:
+  """(job, "") of a condition on the baseline actor ``info`` names, pinned to the finished
+  baseline's last checkpoint (its step follows from the run's config, so a results tree copied
+  without checkpoints still finds its finished runs: jobs compare the actor by folder name,
+  seed and step); (None, why) when that run is still to train and the checkpoint is missing."""
+  rep = f"{os.path.abspath(info['path'])}:{info['seed']}@{info['final_step']}"
+  job = make_job(robot, dataclasses.replace(cond, options=opts, representation=rep), s.config)
+  done = locate(job, s.out, s.config, s.seeds)
+  if done is None or not done.finished:
+    try:
+      check_pinned(rep)
+    except ValueError as e:       # e.g. a folder unpacked without its checkpoints
+      return None, f"the baseline's policies cannot be read ({e})"
+  return job, ""
 
 
 def _cached_rows(old: pd.DataFrame, robot: str, folder: str, conditions, want: int):

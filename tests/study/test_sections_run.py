@@ -14,7 +14,7 @@ import types
 import pandas as pd
 import pytest
 
-from envdesign_jax.run import run_info
+from envdesign_jax.run import load_policies, run_info
 from envdesign_jax.study import SECTIONS, Settings, run_sections
 from envdesign_jax.study import train as study_train
 from envdesign_jax.study.__main__ import main as study_main
@@ -204,6 +204,20 @@ def test_section_end_to_end(name, tmp_path):
     assert "Every condition finished." in (moved / "representation" / "README.md").read_text()
     assert (moved / "representation" / "table.md").read_text() == \
         (tmp_path / "representation" / "table.md").read_text()
+    # moved whole, with its checkpoints, and the old tree gone: the pre-trained run's policies
+    # load (its baseline found beside it) and a rerun trains nothing
+    whole = tmp_path.parent / f"{tmp_path.name}_whole"
+    shutil.copytree(tmp_path, whole, ignore=shutil.ignore_patterns("moved"))
+    os.rename(tmp_path / "runs", tmp_path / "runs_gone")
+    pre = next(f for f in os.listdir(whole / "runs" / "hopper") if "+representation" in f)
+    td3, agent, record = load_policies(str(whole / "runs" / "hopper" / pre))
+    assert record["representation"].startswith(str(tmp_path / "runs"))   # as recorded
+    assert td3.nets.representation is not None
+    before = sorted(os.listdir(whole / "runs" / "hopper"))
+    run_sections([sec], ["hopper"], _settings(whole, phase_period_fallback=0.5), "cmd")
+    assert sorted(os.listdir(whole / "runs" / "hopper")) == before
+    assert (whole / "representation" / "table.md").read_text() == \
+        (moved / "representation" / "table.md").read_text()
   if name == "control_frequency":
     assert curves.run_folder.nunique() == 4
     ar3 = curves[curves.condition == "AR=3"].env_steps.max()

@@ -1,41 +1,107 @@
-"""The pre-trained condition's job is found again in a results folder that was moved or copied
-without checkpoints: its finished run's recorded representation spec is used, not a fresh
-pin to the baseline's checkpoint (which such a folder lacks, and whose absolute path moved)."""
+"""A pre-trained representation names its source actor by an absolute path, but a results tree
+gets moved or copied (without checkpoints, as results/ holds it): the actor is compared by the
+source folder's name, seed and step (run.representation.actor_key), the source folder is found
+again beside a moved run (relocate), and the study pins the finished baseline's last
+checkpoint from its config, so a copy without checkpoints still finds its finished runs."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 
+import pytest
+
+from envdesign_jax.run.folder import identity_diff
+from envdesign_jax.run.representation import actor_key, check_pinned, relocate
+from envdesign_jax.study import SECTIONS, Settings
+from envdesign_jax.study.jobs import folder_name, locate, make_job
 from envdesign_jax.study.runner import _baseline_actor
+from envdesign_jax.td3 import TD3Config
+
+TINY = TD3Config(total_steps=400, start_steps=200, eval_every=200)
+SEEDS = (0, 1)
+PRE = next(c for c in SECTIONS["representation"].conditions("hopper", 400)
+           if c.name == "pre-trained")
 
 
-def _folder(root, name, n_rows, representation=None):
+def _folder(root, name, n_evals, record=None):
+  """A run folder as train_run leaves it, without checkpoints: config.json and curves.csv with
+  ``n_evals`` evaluations of each seed (3 = finished at 400 steps, eval every 200)."""
   d = os.path.join(root, "runs", "hopper", name)
   os.makedirs(d)
-  record = {"robot": "hopper", "td3": {"total_steps": 400, "eval_every": 200},
-            "seeds": [0, 1], "conditions": [{}], "representation": representation}
+  record = record or {"robot": "hopper", "td3": TINY.to_dict(), "seeds": list(SEEDS),
+                      "env_kwargs": {}, "eval_kwargs": {}, "curriculum": {},
+                      "representation": None}
   with open(os.path.join(d, "config.json"), "w") as f:
-    json.dump(record, f)
+    json.dump({**record, "conditions": [{}]}, f)
   with open(os.path.join(d, "curves.csv"), "w") as f:
-    f.write("env_steps,seed,test_return\n")
-    f.write("".join(f"{200 * (i // 2)},{i % 2},1.0\n" for i in range(n_rows)))
+    f.write("env_steps,seed,condition,test_return\n")
+    f.write("".join(f"{200 * (i // 2)},{SEEDS[i % 2]},default,1.0\n"
+                    for i in range(2 * n_evals)))
   return d
 
 
-def test_a_finished_pretrained_run_gives_its_recorded_spec(tmp_path):
-  base = _folder(tmp_path, "default-aaaa", 6)           # 3 evaluations x 2 seeds: finished
-  spec = "/somewhere/else/runs/hopper/default-aaaa:1@2"  # where it was trained
-  _folder(tmp_path, "default+representation-bbbb", 6, spec)
-  info = {"folder": "default-aaaa", "seed": 1, "path": base}
-  assert _baseline_actor(str(tmp_path), "hopper", info) == (spec, "")
+def _settings(out):
+  return Settings(TINY, SEEDS, str(out), log=None)
 
 
-def test_no_recorded_run_and_no_checkpoint_waits_with_the_reason(tmp_path):
-  base = _folder(tmp_path, "default-aaaa", 6)
-  # an unfinished run, and a finished one trained on another seed, do not count
-  _folder(tmp_path, "default+representation-bbbb", 4, "/x/runs/hopper/default-aaaa:1@2")
-  _folder(tmp_path, "default+representation-cccc", 6, "/x/runs/hopper/default-aaaa:0@2")
-  spec, why = _baseline_actor(str(tmp_path), "hopper",
-                              {"folder": "default-aaaa", "seed": 1, "path": base})
-  assert spec is None
-  assert "cannot be read" in why and "has no checkpoint" in why and "default-aaaa" in why
+def _info(base, seed=1):
+  return {"folder": os.path.basename(base), "seed": seed, "path": base, "final_step": 2}
+
+
+def test_the_actor_is_compared_by_folder_name_seed_and_step():
+  assert actor_key("/a/runs/hopper/default-aaaa:1@2") == ("default-aaaa", 1, 2)
+  assert actor_key("/a/runs/hopper/default-aaaa/:1@2") == ("default-aaaa", 1, 2)
+  assert actor_key(None) is None
+  old = {"robot": "hopper", "representation": "/then/runs/hopper/default-aaaa:1@2"}
+  assert identity_diff(old, {**old, "representation": "/now/runs/hopper/default-aaaa:1@2"}) == []
+  for other in ("/now/runs/hopper/default-aaaa:0@2", "/now/runs/hopper/default-aaaa:1@1",
+                "/now/runs/hopper/default-bbbb:1@2", None):
+    assert identity_diff(old, {**old, "representation": other}) == ["representation"]
+
+
+def test_a_moved_source_folder_is_found_beside_the_run(tmp_path):
+  base = _folder(tmp_path, "default-aaaa", 3)
+  run = os.path.join(tmp_path, "runs", "hopper", "default+representation-bbbb")
+  assert relocate("/gone/runs/hopper/default-aaaa:1@2", run) == f"{base}:1@2"
+  kept = f"{base}:1@2"                    # a recorded path that still holds the run stays
+  assert relocate(kept, "/anywhere/else/run") == kept
+  assert relocate("/gone/runs/hopper/default-zzzz:1@2", run) == \
+      "/gone/runs/hopper/default-zzzz:1@2"           # nothing of that name: as recorded
+
+
+def test_a_pinned_step_without_its_checkpoint_is_named(tmp_path):
+  base = _folder(tmp_path, "default-aaaa", 3)
+  with pytest.raises(ValueError, match=r"default-aaaa' has no checkpoint 2 \(it has none\)"):
+    check_pinned(f"{base}:1@2")
+  assert not os.path.exists(os.path.join(base, "checkpoints"))   # nothing made in the folder
+
+
+def _record(spec):
+  return {"robot": "hopper", "td3": TINY.to_dict(), "seeds": list(SEEDS), "env_kwargs": {},
+          "eval_kwargs": {}, "curriculum": {}, "representation": spec}
+
+
+def test_a_finished_pretrained_run_trained_elsewhere_is_its_job(tmp_path):
+  base = _folder(tmp_path, "default-aaaa", 3)
+  # the pre-trained run as it was recorded where it trained, then moved here with its baseline
+  then = make_job("hopper", dataclasses.replace(
+      PRE, representation="/somewhere/else/runs/hopper/default-aaaa:1@2"), TINY)
+  name = folder_name([then], TINY, SEEDS)
+  _folder(tmp_path, name, 3, then.record(TINY, SEEDS))
+  s = _settings(tmp_path)
+  job, why = _baseline_actor(s, "hopper", _info(base), dict(PRE.options), PRE)
+  assert why == "" and job.representation == f"{base}:1@2"   # no checkpoint asked for
+  found = locate(job, s.out, s.config, s.seeds)
+  assert found is not None and found.finished and os.path.basename(found.path) == name
+  assert folder_name([job], TINY, SEEDS) == name        # the same folder wherever it lies
+
+
+def test_no_finished_run_and_no_checkpoint_waits_with_the_reason(tmp_path):
+  base = _folder(tmp_path, "default-aaaa", 3)
+  # an unfinished run on that actor, and a finished one on another seed, do not count
+  _folder(tmp_path, "default+representation-bbbb", 2, _record(f"{base}:1@2"))
+  _folder(tmp_path, "default+representation-cccc", 3, _record(f"{base}:0@2"))
+  job, why = _baseline_actor(_settings(tmp_path), "hopper", _info(base), dict(PRE.options), PRE)
+  assert job is None
+  assert "cannot be read" in why and "has no checkpoint 2" in why and "default-aaaa" in why
