@@ -16,7 +16,7 @@ import socket
 
 import jax
 
-from envdesign_jax.run.representation import actor_key
+from envdesign_jax.run.representation import same_actor
 
 # what must match for a command to write into a folder that holds a run
 IDENTITY_KEYS = ("robot", "td3", "seeds", "env_kwargs", "eval_kwargs", "conditions",
@@ -29,16 +29,15 @@ def _norm(x):
   return json.loads(json.dumps(x))
 
 
-def _identity(record: dict, key: str):
-  """``record``'s value of IDENTITY_KEY ``key`` as compared: a representation by the actor it
-  names (run.representation.actor_key), not by where its folder lay when the run was made."""
-  v = _norm(record.get(key, _MISSING.get(key)))
-  return actor_key(v) if key == "representation" else v
+def _differs(old: dict, record: dict, key: str) -> bool:
+  a, b = (_norm(r.get(key, _MISSING.get(key))) for r in (old, record))
+  # a representation by the actor it names, wherever its folder lay (run.representation)
+  return not same_actor(a, b) if key == "representation" else a != b
 
 
 def identity_diff(old: dict, record: dict) -> list[str]:
   """The IDENTITY_KEYS in which two config.json records differ."""
-  return [k for k in IDENTITY_KEYS if _identity(record, k) != _identity(old, k)]
+  return [k for k in IDENTITY_KEYS if _differs(old, record, k)]
 
 
 def read_record(run_dir: str) -> dict | None:

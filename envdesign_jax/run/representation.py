@@ -2,11 +2,11 @@
 frozen hidden layers become a new agent's input (td3.frozen_representation).
 
 A run records the spec pinned down, ``ABS_RUN_DIR:SEED@STEP``, so that a resume or an
-evaluation rebuilds the same representation. The actor is identified by ``actor_key`` (the
-source folder's name, the seed and the step), not by the absolute path: a results tree moved or
-copied elsewhere still holds the same runs, and ``relocate`` finds the source folder again
-beside the run that recorded it. (The study's folder names hash their run's config; two
-hand-named folders of one name in different trees count as the same source.)
+evaluation rebuilds the same representation. Two specs name the same actor (``same_actor``)
+when they have the same ``actor_key`` (the source folder's name, the seed and the step) and,
+where both checkpoints are there, the same checkpoint files, not only when their absolute paths
+agree: a results tree moved or copied elsewhere (with or without its checkpoints) still holds
+the same runs, and ``relocate`` finds the source folder again beside the run that recorded it.
 """
 from __future__ import annotations
 
@@ -65,17 +65,49 @@ def actor_key(spec: str | None):
   return os.path.basename(os.path.normpath(run_dir)), seed, step
 
 
+def _has_step(src: str, step: int) -> bool:
+  return os.path.isdir(os.path.join(src, "checkpoints", str(step)))
+
+
 def relocate(spec: str, run_dir: str) -> str:
-  """The pinned ``spec`` recorded by the run in ``run_dir``, with its source folder found again
-  when the tree was moved: the recorded path while it is a run folder, else the folder of the
-  same name beside ``run_dir``; unchanged when neither exists (the caller's error names it)."""
-  src, seed, step = split_resolved(spec)
-  if os.path.isfile(os.path.join(src, "config.json")):
+  """The pinned ``spec`` recorded by the run in ``run_dir``, its source folder found again when
+  the tree was moved: of the folder of the same name beside ``run_dir`` and the recorded path,
+  the first that holds checkpoint STEP, else the first that is a run folder; unchanged when
+  neither is (or ``spec`` is not pinned: the caller's error names it)."""
+  try:
+    src, seed, step = split_resolved(spec)
+  except ValueError:
     return spec
-  here = os.path.join(os.path.dirname(os.path.abspath(run_dir)), os.path.basename(src))
-  if os.path.isfile(os.path.join(here, "config.json")):
-    return f"{here}:{seed}@{step}"
+  here = os.path.join(os.path.dirname(os.path.abspath(run_dir)),
+                      os.path.basename(os.path.normpath(src)))
+  for ok in (lambda d: _has_step(d, step),
+             lambda d: os.path.isfile(os.path.join(d, "config.json"))):
+    for d in (here, src):
+      if ok(d):
+        return spec if os.path.normpath(d) == os.path.normpath(src) else f"{d}:{seed}@{step}"
   return spec
+
+
+def _manifest(spec: str) -> bytes | None:
+  src, _, step = split_resolved(spec)
+  path = os.path.join(src, "checkpoints", str(step), "manifest.json")    # run.checkpoint's
+  if not os.path.isfile(path):
+    return None
+  with open(path, "rb") as f:
+    return f.read()
+
+
+def same_actor(a: str | None, b: str | None) -> bool:
+  """Whether two recorded specs name the same actor: the same text; else the same actor_key
+  and, where both source checkpoints are there to compare, the same checkpoint (their
+  manifests, the sha256 of every file); by the key alone where one was moved or copied
+  without its checkpoints."""
+  if a == b:
+    return True
+  if actor_key(a) != actor_key(b) or not isinstance(actor_key(a), tuple):
+    return False
+  ma, mb = _manifest(a), _manifest(b)
+  return ma is None or mb is None or ma == mb
 
 
 def check_pinned(spec: str) -> None:

@@ -3,6 +3,7 @@ group's folder), the groups one after the other within one deadline for the whol
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import time
 
@@ -33,6 +34,18 @@ class Settings:
     return None if self.deadline is None else (self.deadline - time.time()) / 60.0
 
 
+def _folder_for(group: list[Job], s: Settings) -> str:
+  """Where ``group`` trains: the unfinished folder that holds exactly its conditions where
+  there is one (its name may be older than folder_name's: a resume is not thrown away), else
+  its folder_name under <out>/runs/<robot>."""
+  located = [locate(j, s.out, s.config, s.seeds) for j in group]
+  if all(f is not None for f in located) and len({f.path for f in located}) == 1:
+    want = json.loads(json.dumps([dict(j.traced) for j in group]))
+    if json.loads(json.dumps(located[0].record["conditions"])) == want:
+      return located[0].path
+  return os.path.join(s.out, "runs", group[0].robot, folder_name(group, s.config, s.seeds))
+
+
 def train_jobs(jobs: list[Job], s: Settings, skip=()) -> dict:
   """Trains the jobs no finished folder holds, one program per group; returns
   {folder path: "finished" | "stopped" | "not started" | "diverged: ..."} for the groups
@@ -45,7 +58,7 @@ def train_jobs(jobs: list[Job], s: Settings, skip=()) -> dict:
   groups = group_jobs(todo)
   for i, group in enumerate(groups):
     j0 = group[0]
-    path = os.path.join(s.out, "runs", j0.robot, folder_name(group, s.config, s.seeds))
+    path = _folder_for(group, s)
     if path in skip:
       continue
     left = s.minutes_left()

@@ -206,12 +206,14 @@ def test_section_end_to_end(name, tmp_path):
         (tmp_path / "representation" / "table.md").read_text()
     # moved whole, with its checkpoints, and the old tree gone: the pre-trained run's policies
     # load (its baseline found beside it) and a rerun trains nothing
-    whole = tmp_path.parent / f"{tmp_path.name}_whole"
-    shutil.copytree(tmp_path, whole, ignore=shutil.ignore_patterns("moved"))
+    whole = tmp_path / "whole"
+    shutil.copytree(tmp_path, whole, ignore=shutil.ignore_patterns("moved", "whole"))
     os.rename(tmp_path / "runs", tmp_path / "runs_gone")
     pre = next(f for f in os.listdir(whole / "runs" / "hopper") if "+representation" in f)
     td3, agent, record = load_policies(str(whole / "runs" / "hopper" / pre))
-    assert record["representation"].startswith(str(tmp_path / "runs"))   # as recorded
+    # as recorded where it trained: the baseline's best seed at its last checkpoint
+    assert record["representation"] == \
+        f"{tmp_path / 'runs' / 'hopper' / info['folder']}:{info['seed']}@{N_EVALS - 1}"
     assert td3.nets.representation is not None
     before = sorted(os.listdir(whole / "runs" / "hopper"))
     run_sections([sec], ["hopper"], _settings(whole, phase_period_fallback=0.5), "cmd")

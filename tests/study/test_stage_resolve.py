@@ -8,14 +8,17 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import shutil
+import types
 
 import pytest
 
 from envdesign_jax.run.folder import identity_diff
-from envdesign_jax.run.representation import actor_key, check_pinned, relocate
+from envdesign_jax.run.representation import actor_key, check_pinned, relocate, same_actor
 from envdesign_jax.study import SECTIONS, Settings
+from envdesign_jax.study import train as study_train
 from envdesign_jax.study.jobs import folder_name, locate, make_job
-from envdesign_jax.study.runner import _baseline_actor
+from envdesign_jax.study.runner import _baseline_actor, _plan, _resolve
 from envdesign_jax.td3 import TD3Config
 
 TINY = TD3Config(total_steps=400, start_steps=200, eval_every=200)
@@ -105,3 +108,62 @@ def test_no_finished_run_and_no_checkpoint_waits_with_the_reason(tmp_path):
   job, why = _baseline_actor(_settings(tmp_path), "hopper", _info(base), dict(PRE.options), PRE)
   assert job is None
   assert "cannot be read" in why and "has no checkpoint 2" in why and "default-aaaa" in why
+
+
+def _checkpoint(run_dir, step, manifest):
+  d = os.path.join(run_dir, "checkpoints", str(step))
+  os.makedirs(d)
+  with open(os.path.join(d, "manifest.json"), "w") as f:
+    f.write(manifest)
+
+
+def test_two_folders_of_one_name_are_told_apart_by_their_checkpoints(tmp_path):
+  a = _folder(tmp_path / "a", "default-aaaa", 3)
+  b = _folder(tmp_path / "b", "default-aaaa", 3)
+  c = _folder(tmp_path / "c", "default-aaaa", 3)         # copied without checkpoints
+  _checkpoint(a, 2, '{"files": {"agent/x": "11"}}')
+  _checkpoint(b, 2, '{"files": {"agent/x": "22"}}')      # another training, another actor
+  assert not same_actor(f"{a}:1@2", f"{b}:1@2")
+  assert identity_diff(_record(f"{a}:1@2"), _record(f"{b}:1@2")) == ["representation"]
+  assert same_actor(f"{a}:1@2", f"{c}:1@2") and same_actor(f"{c}:1@2", f"{b}:1@2")
+  shutil.copytree(os.path.join(a, "checkpoints"), os.path.join(c, "checkpoints"))
+  assert same_actor(f"{a}:1@2", f"{c}:1@2")              # a copy: the same files
+  assert not same_actor(f"{a}:1@2", f"{a}:0@2") and not same_actor(f"{a}:1@2", None)
+
+
+def test_relocate_takes_the_folder_that_has_the_checkpoint(tmp_path):
+  then = _folder(tmp_path / "then", "default-aaaa", 3)           # cleaned: no checkpoints
+  now = _folder(tmp_path / "now", "default-aaaa", 3)
+  _checkpoint(now, 2, "{}")
+  run = os.path.join(os.path.dirname(now), "default+representation-bbbb")
+  assert relocate(f"{then}:1@2", run) == f"{now}:1@2"
+  other = os.path.join(os.path.dirname(then), "default+representation-bbbb")
+  assert relocate(f"{now}:1@2", other) == f"{now}:1@2"     # the recorded one has it
+  assert relocate("/a/runs/hopper/default-aaaa:1", run) == "/a/runs/hopper/default-aaaa:1"
+
+
+def test_the_pre_trained_job_pins_the_baseline_s_last_checkpoint(tmp_path):
+  config = dataclasses.replace(TINY, total_steps=600)       # 600 / 200: checkpoint 3 is last
+  base = _folder(tmp_path, "default-aaaa", 4, {**_record(None), "td3": config.to_dict()})
+  s = Settings(config, SEEDS, str(tmp_path), log=None)
+  entries = _plan([SECTIONS["representation"]], ["hopper"], s)
+  ref = next(e for e in entries if e.cond.name == "baseline")
+  assert locate(ref.job, s.out, config, SEEDS).path == base
+  _checkpoint(base, 3, "{}")
+  _resolve(entries, [SECTIONS["representation"]], s)
+  pre = next(e for e in entries if e.cond.name == "pre-trained")
+  assert pre.note == "" and pre.job.representation == f"{base}:0@3"   # seeds tie: the first
+
+
+def test_an_unfinished_run_under_an_older_folder_name_is_resumed(tmp_path, monkeypatch):
+  base = _folder(tmp_path, "default-aaaa", 3)
+  job, _ = _baseline_actor(_settings(tmp_path), "hopper", _info(base), dict(PRE.options), PRE)
+  assert job is None                       # no checkpoint yet: give it one
+  _checkpoint(base, 2, "{}")
+  job, _ = _baseline_actor(_settings(tmp_path), "hopper", _info(base), dict(PRE.options), PRE)
+  old = _folder(tmp_path, "default+representation-0123abcd", 2, job.record(TINY, SEEDS))
+  seen = []
+  monkeypatch.setattr(study_train, "train_run", lambda robot, config, seeds, path, **kw:
+                      seen.append(path) or types.SimpleNamespace(finished=True))
+  assert study_train.train_jobs([job], _settings(tmp_path)) == {old: "finished"}
+  assert seen == [old] and folder_name([job], TINY, SEEDS) != os.path.basename(old)
