@@ -8,7 +8,7 @@ share the program of the fixed conditions): run.sweep's grouping (group_conditio
 per group under ``<out>/runs/<robot>/``, named by the group's static options and a hash of what
 it holds. A job is done when some finished folder there holds it (same TD3 config, seeds and
 options; a pre-trained representation compared by the actor it names, not by where that lay:
-run.representation.actor_key): rerunning trains only what is missing, also in a moved tree.
+run.representation.same_actor): rerunning trains only what is missing, also in a moved tree.
 """
 from __future__ import annotations
 
