@@ -25,12 +25,14 @@ LOCK = ".lock"
 _MISSING = {"curriculum": {}, "representation": None}       # records before these existed
 
 
-def _norm(x):
+def norm(x):
+  """``x`` as it reads back from json (tuples as lists, keys as strings): the form in which
+  records and conditions are compared."""
   return json.loads(json.dumps(x))
 
 
 def _differs(old: dict, record: dict, key: str) -> bool:
-  a, b = (_norm(r.get(key, _MISSING.get(key))) for r in (old, record))
+  a, b = (norm(r.get(key, _MISSING.get(key))) for r in (old, record))
   # a representation by the actor it names, wherever its folder lay (run.representation)
   return not same_actor(a, b) if key == "representation" else a != b
 
@@ -60,8 +62,8 @@ def check_identity(run_dir: str, record: dict) -> None:
     return
   diff = identity_diff(old, record)
   if diff:
-    shown = "; ".join(f"{k}: folder {_norm(old.get(k, _MISSING.get(k)))!r} vs this "
-                      f"{_norm(record.get(k))!r}" for k in diff[:3])
+    shown = "; ".join(f"{k}: folder {norm(old.get(k, _MISSING.get(k)))!r} vs this "
+                      f"{norm(record.get(k))!r}" for k in diff[:3])
     raise ValueError(f"{run_dir} holds a different run (differs in {diff}: {shown}); choose "
                      "another run folder (--run-dir / --name) or pass resume=False "
                      "(--no-resume) to replace it")

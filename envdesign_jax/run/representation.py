@@ -104,7 +104,8 @@ def same_actor(a: str | None, b: str | None) -> bool:
   without its checkpoints."""
   if a == b:
     return True
-  if actor_key(a) != actor_key(b) or not isinstance(actor_key(a), tuple):
+  key = actor_key(a)
+  if key != actor_key(b) or not isinstance(key, tuple):
     return False
   ma, mb = _manifest(a), _manifest(b)
   return ma is None or mb is None or ma == mb

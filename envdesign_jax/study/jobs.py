@@ -22,7 +22,7 @@ import pandas as pd
 from envdesign_jax.factors import EnvConfig
 from envdesign_jax.run import condition_label, curriculum_specs, group_conditions, make_env
 from envdesign_jax.run.conditions import CURRICULUM_PREFIX
-from envdesign_jax.run.folder import identity_diff
+from envdesign_jax.run.folder import identity_diff, norm
 from envdesign_jax.run.representation import actor_key
 from envdesign_jax.run.sweep import STATIC_ENV_OPTIONS
 from envdesign_jax.study.sections import Condition
@@ -67,10 +67,10 @@ class Job:
   def record(self, base: TD3Config, seeds) -> dict:
     """What config.json of a folder holding this job says (folder.IDENTITY_KEYS but the
     conditions), in json form."""
-    return json.loads(json.dumps({
+    return norm({
         "robot": self.robot, "td3": self.config(base).to_dict(), "seeds": list(seeds),
         "env_kwargs": dict(self.static_env), "eval_kwargs": {},
-        "curriculum": {}, "representation": self.representation}))
+        "curriculum": {}, "representation": self.representation})
 
 
 def fit_to_repeat(base: TD3Config, repeat: int) -> dict:
@@ -171,10 +171,10 @@ class Folder:
     want = job.record(base, seeds)
     if [k for k in identity_diff(self.record, want) if k != "conditions"]:
       return False
-    return dict(job.traced) in [json.loads(json.dumps(c)) for c in self.record["conditions"]]
+    return dict(job.traced) in norm(self.record["conditions"])
 
   def condition_index(self, job: Job) -> int:
-    return [json.loads(json.dumps(c)) for c in self.record["conditions"]].index(dict(job.traced))
+    return norm(self.record["conditions"]).index(dict(job.traced))
 
 
 _READ: dict = {}

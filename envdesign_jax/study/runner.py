@@ -75,17 +75,19 @@ def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: 
     return {"waiting": f"its stage needs the finished {sec.reference!r} run first"}
   cache = _read_json(_stage_file(s, sec.name))
   info = cache.get(robot, {})
+  # an older cache also kept the baseline's absolute "RUN_DIR:SEED" (now pinned in _baseline_actor)
+  changed = info.pop("representation", None) is not None
   if info.get("folder") != os.path.basename(folder.path) or (need_period and
                                                              "period" not in info):
-    seed = stages.best_seed(ref.job, folder)
-    info = {"folder": os.path.basename(folder.path), "seed": seed,
-            "representation": stages.representation_spec(ref.job, folder, seed)}
+    stages.check_baseline_first(ref.job, folder)
+    info = {"folder": os.path.basename(folder.path), "seed": stages.best_seed(ref.job, folder)}
     if need_period:
       try:
-        info["period"] = stages.gait_period(ref.job, folder, seed)
+        info["period"] = stages.gait_period(ref.job, folder, info["seed"])
       except ValueError as e:       # e.g. a folder unpacked without its checkpoints
         return {"waiting": f"the baseline's policies cannot be read ({e})"}
-    cache[robot] = info
+    cache[robot], changed = info, True
+  if changed:
     os.makedirs(os.path.dirname(_stage_file(s, sec.name)), exist_ok=True)
     write_json(_stage_file(s, sec.name), cache)
   # the checkpoint a finished run saves last: its evaluation periods (run.runner)

@@ -67,13 +67,13 @@ def gait_period(job: Job, folder: Folder, seed: int, max_steps: int = 1000) -> d
   return out
 
 
-def representation_spec(job: Job, folder: Folder, seed: int) -> str:
-  """``RUN_DIR:SEED`` of ``job``'s trained actor (run.representation takes condition 0 of a
-  folder: the baseline is put first in its group, jobs.group_jobs)."""
+def check_baseline_first(job: Job, folder: Folder) -> None:
+  """A clear error unless ``job`` is condition 0 of ``folder``: run.representation takes a
+  folder's condition 0 as the actor it names (the baseline is put first in its group,
+  jobs.group_jobs)."""
   if folder.condition_index(job) != 0:
     raise ValueError(f"{folder.path}: the baseline is not its condition 0, so its actor cannot "
                      "be named as a representation")
-  return f"{folder.path}:{seed}"
 
 
 def cross_test(folder: Folder, jobs: list[Job], factor: str, values, n_episodes: int,

@@ -3,11 +3,11 @@ group's folder), the groups one after the other within one deadline for the whol
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 import time
 
 from envdesign_jax.run import train_run
+from envdesign_jax.run.folder import norm
 from envdesign_jax.run.runner import TrainingDiverged
 from envdesign_jax.study.jobs import Job, folder_name, group_jobs, locate, read_folder
 from envdesign_jax.td3 import TD3Config
@@ -40,8 +40,7 @@ def _folder_for(group: list[Job], s: Settings) -> str:
   its folder_name under <out>/runs/<robot>."""
   located = [locate(j, s.out, s.config, s.seeds) for j in group]
   if all(f is not None for f in located) and len({f.path for f in located}) == 1:
-    want = json.loads(json.dumps([dict(j.traced) for j in group]))
-    if json.loads(json.dumps(located[0].record["conditions"])) == want:
+    if norm(located[0].record["conditions"]) == norm([dict(j.traced) for j in group]):
       return located[0].path
   return os.path.join(s.out, "runs", group[0].robot, folder_name(group, s.config, s.seeds))
 

@@ -193,7 +193,7 @@ def test_section_end_to_end(name, tmp_path):
   if name == "representation":
     info = json.load(open(tmp_path / "representation" / "stages.json"))["hopper"]
     assert info["seed"] in SEEDS and "period" in info["period"]
-    assert info["representation"].endswith(f":{info['seed']}")
+    assert "representation" not in info     # the spec is pinned in the run, not cached here
     readme = (tmp_path / "representation" / "README.md").read_text()
     assert "baseline controller = seed" in readme
     # moved, and copied without checkpoints (as results/ holds it): still every run finished

@@ -167,3 +167,19 @@ def test_an_unfinished_run_under_an_older_folder_name_is_resumed(tmp_path, monke
                       seen.append(path) or types.SimpleNamespace(finished=True))
   assert study_train.train_jobs([job], _settings(tmp_path)) == {old: "finished"}
   assert seen == [old] and folder_name([job], TINY, SEEDS) != os.path.basename(old)
+
+
+def test_an_older_stage_cache_keeps_its_seed_and_loses_the_absolute_path(tmp_path):
+  base = _folder(tmp_path, "default-aaaa", 3)
+  _checkpoint(base, 2, "{}")
+  os.makedirs(tmp_path / "representation")
+  stage = tmp_path / "representation" / "stages.json"
+  # as the eleventh session's code wrote it; seed 1 although the seeds tie (best_seed gives 0)
+  stage.write_text(json.dumps({"hopper": {"folder": "default-aaaa", "seed": 1,
+                                          "representation": f"/elsewhere/{base}:1"}}))
+  s = _settings(tmp_path)
+  entries = _plan([SECTIONS["representation"]], ["hopper"], s)
+  _resolve(entries, [SECTIONS["representation"]], s)
+  pre = next(e for e in entries if e.cond.name == "pre-trained")
+  assert pre.job.representation == f"{base}:1@2"
+  assert json.loads(stage.read_text()) == {"hopper": {"folder": "default-aaaa", "seed": 1}}
