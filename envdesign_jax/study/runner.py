@@ -13,6 +13,7 @@ import pandas as pd
 from envdesign_jax.run import condition_label
 from envdesign_jax.run.files import write_json
 from envdesign_jax.run.representation import check_pinned
+from envdesign_jax.run.summary import diverged_seeds
 from envdesign_jax.study import report, stages
 from envdesign_jax.study.jobs import Job, job_curves, locate, make_job
 from envdesign_jax.study.sections import BASELINE, PERIOD, Condition, Section
@@ -80,7 +81,10 @@ def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: 
   if info.get("folder") != os.path.basename(folder.path) or (need_period and
                                                              "period" not in info):
     stages.check_baseline_first(ref.job, folder)
-    info = {"folder": os.path.basename(folder.path), "seed": stages.best_seed(ref.job, folder)}
+    try:
+      info = {"folder": os.path.basename(folder.path), "seed": stages.best_seed(ref.job, folder)}
+    except ValueError as e:         # every seed diverged
+      return {"waiting": str(e)}
     if need_period:
       try:
         info["period"] = stages.gait_period(ref.job, folder, info["seed"])
@@ -91,7 +95,8 @@ def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: 
     os.makedirs(os.path.dirname(_stage_file(s, sec.name)), exist_ok=True)
     write_json(_stage_file(s, sec.name), cache)
   # the checkpoint a finished run saves last: its evaluation periods (run.runner)
-  info.update(path=folder.path, final_step=folder.n_total - 1)
+  info.update(path=folder.path, final_step=folder.n_total - 1,
+              diverged=sorted({x for v in diverged_seeds(folder.curves).values() for x in v}))
   return info
 
 
@@ -134,6 +139,10 @@ def _baseline_actor(s: Settings, robot: str, info: dict, opts: dict,
     try:
       check_pinned(rep)
     except ValueError as e:       # e.g. a folder unpacked without its checkpoints
+      if info["diverged"]:        # run.runner writes no checkpoint after a diverged segment
+        return None, (f"the baseline diverged (seed(s) {' '.join(map(str, info['diverged']))}) "
+                      f"in its last segment, so its last checkpoint ({info['final_step']}) was "
+                      f"never written: retrain it (remove {info['path']})")
       return None, f"the baseline's policies cannot be read ({e})"
   return job, ""
 

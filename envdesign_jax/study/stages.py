@@ -14,14 +14,21 @@ from envdesign_jax import stats
 from envdesign_jax.observation import estimate_period
 from envdesign_jax.run import condition_params, load_policies
 from envdesign_jax.run.conditions import condition_label
+from envdesign_jax.run.summary import without_diverged
 from envdesign_jax.study.jobs import Folder, Job, job_curves
 from envdesign_jax.td3 import run_episodes
 
 
 def best_seed(job: Job, folder: Folder) -> int:
   """The seed of ``job`` with the highest final test return (mean of its last 3 evaluations):
-  the 'previously trained controller' of the phase and representation conditions."""
-  scores = stats.per_seed_scores(job_curves(job, folder), by=("condition",))
+  the 'previously trained controller' of the phase and representation conditions. A seed
+  whose training diverged (NaN evaluations) is never picked."""
+  curves = job_curves(job, folder)
+  finite = without_diverged(curves)
+  if not len(finite):
+    raise ValueError(f"{folder.path}: every seed of {condition_label(dict(job.traced))} diverged "
+                     f"({sorted(set(curves['seed']))}), so none can be the trained controller")
+  scores = stats.per_seed_scores(finite, by=("condition",))
   return int(scores.sort_values(["final", "seed"], ascending=[False, True]).iloc[0]["seed"])
 
 

@@ -19,6 +19,7 @@ from envdesign_jax.study import SECTIONS, Settings
 from envdesign_jax.study import train as study_train
 from envdesign_jax.study.jobs import folder_name, locate, make_job
 from envdesign_jax.study.runner import _baseline_actor, _plan, _resolve
+from envdesign_jax.study.stages import best_seed
 from envdesign_jax.td3 import TD3Config
 
 TINY = TD3Config(total_steps=400, start_steps=200, eval_every=200)
@@ -49,7 +50,8 @@ def _settings(out):
 
 
 def _info(base, seed=1):
-  return {"folder": os.path.basename(base), "seed": seed, "path": base, "final_step": 2}
+  return {"folder": os.path.basename(base), "seed": seed, "path": base, "final_step": 2,
+          "diverged": []}
 
 
 def test_the_actor_is_compared_by_folder_name_seed_and_step():
@@ -183,3 +185,39 @@ def test_an_older_stage_cache_keeps_its_seed_and_loses_the_absolute_path(tmp_pat
   pre = next(e for e in entries if e.cond.name == "pre-trained")
   assert pre.job.representation == f"{base}:1@2"
   assert json.loads(stage.read_text()) == {"hopper": {"folder": "default-aaaa", "seed": 1}}
+
+
+def test_a_baseline_that_diverged_in_its_last_segment_is_named_as_the_reason(tmp_path):
+  base = _folder(tmp_path, "default-aaaa", 3)
+  _checkpoint(base, 1, "{}")         # run.runner wrote none after the diverged segment
+  curves = os.path.join(base, "curves.csv")
+  lines = open(curves).read().splitlines()
+  lines[-2] = lines[-2].replace(",1.0", ",nan")      # seed 0's last evaluation
+  open(curves, "w").write("\n".join(lines) + "\n")
+  s = _settings(tmp_path)
+  entries = _plan([SECTIONS["representation"]], ["hopper"], s)
+  _resolve(entries, [SECTIONS["representation"]], s)
+  pre = next(e for e in entries if e.cond.name == "pre-trained")
+  assert pre.job is None
+  assert "diverged (seed(s) 0)" in pre.note and "checkpoint (2)" in pre.note and base in pre.note
+
+
+def test_the_trained_controller_is_never_a_diverged_seed(tmp_path):
+  base = _folder(tmp_path, "default-aaaa", 3)
+  curves = os.path.join(base, "curves.csv")
+  lines = open(curves).read().splitlines()
+  # seed 0 ahead (5.0 before it diverged), seed 1 at 1.0: the controller is seed 1
+  lines = [ln.replace(",0,default,1.0", ",0,default,5.0") for ln in lines]
+  lines[-2] = lines[-2].replace(",5.0", ",nan")
+  open(curves, "w").write("\n".join(lines) + "\n")
+  s = _settings(tmp_path)
+  entries = _plan([SECTIONS["representation"]], ["hopper"], s)
+  ref = next(e for e in entries if e.cond.name == "baseline")
+  assert best_seed(ref.job, locate(ref.job, s.out, TINY, SEEDS)) == 1
+  lines = [ln.replace(",1,default,1.0", ",1,default,nan") for ln in lines]
+  open(curves, "w").write("\n".join(lines) + "\n")
+  with pytest.raises(ValueError, match="every seed of default diverged"):
+    best_seed(ref.job, locate(ref.job, s.out, TINY, SEEDS))
+  _resolve(entries, [SECTIONS["representation"]], s)
+  pre = next(e for e in entries if e.cond.name == "pre-trained")
+  assert pre.job is None and "every seed of default diverged" in pre.note
