@@ -95,9 +95,8 @@ def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: 
     os.makedirs(os.path.dirname(_stage_file(s, sec.name)), exist_ok=True)
     write_json(_stage_file(s, sec.name), cache)
   # the checkpoint a finished run saves last: its evaluation periods (run.runner)
-  info.update(path=folder.path, final_step=folder.n_total - 1,
-              diverged=sorted({x for v in diverged_seeds(folder.curves).values() for x in v}))
-  return info
+  info.update(path=folder.path, final_step=folder.n_total - 1)
+  return {**info, "job": ref.job, "run": folder}
 
 
 def _resolve(entries, sections, s: Settings):
@@ -139,10 +138,15 @@ def _baseline_actor(s: Settings, robot: str, info: dict, opts: dict,
     try:
       check_pinned(rep)
     except ValueError as e:       # e.g. a folder unpacked without its checkpoints
-      if info["diverged"]:        # run.runner writes no checkpoint after a diverged segment
-        return None, (f"the baseline diverged (seed(s) {' '.join(map(str, info['diverged']))}) "
-                      f"in its last segment, so its last checkpoint ({info['final_step']}) was "
-                      f"never written: retrain it (remove {info['path']})")
+      # run.runner writes no checkpoint after a segment where any run of the program diverged
+      own = diverged_seeds(job_curves(info["job"], info["run"]))
+      bad = own or diverged_seeds(info["run"].curves)
+      if bad:
+        who = "the baseline" if own else "another condition of the baseline's program"
+        runs = "; ".join(f"{c}: seed(s) {' '.join(map(str, v))}" for c, v in bad.items())
+        return None, (f"{who} diverged ({runs}) in its last segment, so the baseline's last "
+                      f"checkpoint ({info['final_step']}) was never written: retrain it "
+                      f"(remove {info['path']})")
       return None, f"the baseline's policies cannot be read ({e})"
   return job, ""
 

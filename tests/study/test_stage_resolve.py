@@ -17,7 +17,7 @@ from envdesign_jax.run.folder import identity_diff
 from envdesign_jax.run.representation import actor_key, check_pinned, relocate, same_actor
 from envdesign_jax.study import SECTIONS, Settings
 from envdesign_jax.study import train as study_train
-from envdesign_jax.study.jobs import folder_name, locate, make_job
+from envdesign_jax.study.jobs import folder_name, locate, make_job, read_folder
 from envdesign_jax.study.runner import _baseline_actor, _plan, _resolve
 from envdesign_jax.study.stages import best_seed
 from envdesign_jax.td3 import TD3Config
@@ -28,20 +28,24 @@ PRE = next(c for c in SECTIONS["representation"].conditions("hopper", 400)
            if c.name == "pre-trained")
 
 
-def _folder(root, name, n_evals, record=None):
+def _folder(root, name, n_evals, record=None, returns=None, conditions=("default",)):
   """A run folder as train_run leaves it, without checkpoints: config.json and curves.csv with
-  ``n_evals`` evaluations of each seed (3 = finished at 400 steps, eval every 200)."""
+  ``n_evals`` evaluations of each seed (3 = finished at 400 steps, eval every 200) of each of
+  ``conditions`` (labels: "default" or "infinite_bootstrap=1.0"), the test return of
+  evaluation i ``returns(condition, seed, i)`` (1.0 without). Written once, before any read."""
   d = os.path.join(root, "runs", "hopper", name)
   os.makedirs(d)
   record = record or {"robot": "hopper", "td3": TINY.to_dict(), "seeds": list(SEEDS),
                       "env_kwargs": {}, "eval_kwargs": {}, "curriculum": {},
                       "representation": None}
+  traced = [{} if c == "default" else {"infinite_bootstrap": 1.0} for c in conditions]
   with open(os.path.join(d, "config.json"), "w") as f:
-    json.dump({**record, "conditions": [{}]}, f)
+    json.dump({**record, "conditions": traced}, f)
+  value = returns or (lambda c, seed, i: 1.0)
   with open(os.path.join(d, "curves.csv"), "w") as f:
     f.write("env_steps,seed,condition,test_return\n")
-    f.write("".join(f"{200 * (i // 2)},{SEEDS[i % 2]},default,1.0\n"
-                    for i in range(2 * n_evals)))
+    f.write("".join(f"{200 * i},{seed},{c},{value(c, seed, i)}\n" for i in range(n_evals)
+                    for c in conditions for seed in SEEDS))
   return d
 
 
@@ -50,8 +54,11 @@ def _settings(out):
 
 
 def _info(base, seed=1):
+  """_baseline_info's answer for the finished baseline in ``base``."""
+  ref = next(c for c in SECTIONS["representation"].conditions("hopper", 400)
+             if c.name == "baseline")
   return {"folder": os.path.basename(base), "seed": seed, "path": base, "final_step": 2,
-          "diverged": []}
+          "job": make_job("hopper", ref, TINY), "run": read_folder(base)}
 
 
 def test_the_actor_is_compared_by_folder_name_seed_and_step():
@@ -187,37 +194,50 @@ def test_an_older_stage_cache_keeps_its_seed_and_loses_the_absolute_path(tmp_pat
   assert json.loads(stage.read_text()) == {"hopper": {"folder": "default-aaaa", "seed": 1}}
 
 
-def test_a_baseline_that_diverged_in_its_last_segment_is_named_as_the_reason(tmp_path):
-  base = _folder(tmp_path, "default-aaaa", 3)
-  _checkpoint(base, 1, "{}")         # run.runner wrote none after the diverged segment
-  curves = os.path.join(base, "curves.csv")
-  lines = open(curves).read().splitlines()
-  lines[-2] = lines[-2].replace(",1.0", ",nan")      # seed 0's last evaluation
-  open(curves, "w").write("\n".join(lines) + "\n")
-  s = _settings(tmp_path)
+def _pre_trained_note(out) -> str:
+  s = _settings(out)
   entries = _plan([SECTIONS["representation"]], ["hopper"], s)
   _resolve(entries, [SECTIONS["representation"]], s)
   pre = next(e for e in entries if e.cond.name == "pre-trained")
   assert pre.job is None
-  assert "diverged (seed(s) 0)" in pre.note and "checkpoint (2)" in pre.note and base in pre.note
+  return pre.note
+
+
+def test_a_baseline_that_diverged_in_its_last_segment_is_named_as_the_reason(tmp_path):
+  # seed 0's last evaluation is NaN; run.runner wrote no checkpoint after that segment
+  base = _folder(tmp_path, "default-aaaa", 3,
+                 returns=lambda c, seed, i: "nan" if (seed, i) == (0, 2) else 1.0)
+  _checkpoint(base, 1, "{}")
+  note = _pre_trained_note(tmp_path)
+  assert note.startswith("the baseline diverged (default: seed(s) 0)")
+  assert "checkpoint (2)" in note and base in note
+
+
+def test_a_diverged_run_of_another_condition_is_named_as_that_condition_s(tmp_path):
+  # the baseline's folder also holds the termination section's infinite bootstrap: its seed 1
+  # diverged, which stopped the program, so the baseline has no last checkpoint either
+  other = "infinite_bootstrap=1.0"
+  base = _folder(tmp_path, "default-aaaa", 3, conditions=("default", other),
+                 returns=lambda c, seed, i: "nan" if (c, seed, i) == (other, 1, 2) else 1.0)
+  note = _pre_trained_note(tmp_path)
+  assert note.startswith("another condition of the baseline's program diverged "
+                         f"({other}: seed(s) 1)")
+  assert "default:" not in note and base in note
 
 
 def test_the_trained_controller_is_never_a_diverged_seed(tmp_path):
-  base = _folder(tmp_path, "default-aaaa", 3)
-  curves = os.path.join(base, "curves.csv")
-  lines = open(curves).read().splitlines()
-  # seed 0 ahead (5.0 before it diverged), seed 1 at 1.0: the controller is seed 1
-  lines = [ln.replace(",0,default,1.0", ",0,default,5.0") for ln in lines]
-  lines[-2] = lines[-2].replace(",5.0", ",nan")
-  open(curves, "w").write("\n".join(lines) + "\n")
-  s = _settings(tmp_path)
-  entries = _plan([SECTIONS["representation"]], ["hopper"], s)
-  ref = next(e for e in entries if e.cond.name == "baseline")
-  assert best_seed(ref.job, locate(ref.job, s.out, TINY, SEEDS)) == 1
-  lines = [ln.replace(",1,default,1.0", ",1,default,nan") for ln in lines]
-  open(curves, "w").write("\n".join(lines) + "\n")
-  with pytest.raises(ValueError, match="every seed of default diverged"):
-    best_seed(ref.job, locate(ref.job, s.out, TINY, SEEDS))
-  _resolve(entries, [SECTIONS["representation"]], s)
-  pre = next(e for e in entries if e.cond.name == "pre-trained")
-  assert pre.job is None and "every seed of default diverged" in pre.note
+  # seed 0 ahead (5.0 before it diverged at the last evaluation), seed 1 at 1.0: seed 1
+  _folder(tmp_path / "one", "default-aaaa", 3,
+          returns=lambda c, seed, i: ("nan" if i == 2 else 5.0) if seed == 0 else 1.0)
+  _folder(tmp_path / "all", "default-aaaa", 3,
+          returns=lambda c, seed, i: "nan" if i == 2 else 1.0)
+  for out, want in ((tmp_path / "one", 1), (tmp_path / "all", None)):
+    s = _settings(out)
+    ref = next(e for e in _plan([SECTIONS["representation"]], ["hopper"], s)
+               if e.cond.name == "baseline")
+    if want is not None:
+      assert best_seed(ref.job, locate(ref.job, s.out, TINY, SEEDS)) == want
+      continue
+    with pytest.raises(ValueError, match="every seed of default diverged"):
+      best_seed(ref.job, locate(ref.job, s.out, TINY, SEEDS))
+    assert "every seed of default diverged" in _pre_trained_note(out)
