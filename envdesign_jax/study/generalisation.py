@@ -87,16 +87,22 @@ def generalisation_markdown(df: pd.DataFrame, cross: CrossTest = ISD) -> str:
          f"{ref:g}; differences paired by seed.", ""]
   match, at_ref = matching_vs_reference(df, ref), at_reference(df, ref)
   for robot in df.robot.unique():
-    out += [f"### {robot}", "", f"| test {k} | matching | {name} | matching - {name} |",
-            "|---:|---:|---:|---:|"]
-    for v, h in match[match.robot == robot].groupby("value"):
-      out.append(f"| {v:g} | {_cell(h.policy)} | {_cell(h.reference)} | "
-                 f"{_cell(h.policy - h.reference)} |")
-    out += ["", f"Tested at {k} = {ref:g}:", "",
-            f"| trained {k} | its policy | {name} | difference |", "|---:|---:|---:|---:|"]
-    for v, h in at_ref[at_ref.robot == robot].groupby("value"):
-      out.append(f"| {v:g} | {_cell(h.policy)} | {_cell(h.reference)} | "
-                 f"{_cell(h.policy - h.reference)} |")
+    out += [f"### {robot}", ""]
+    if not (df[df.robot == robot].train_value == ref).any():
+      trained = ", ".join(f"{v:g}" for v in sorted(df[df.robot == robot].train_value.unique()))
+      out += [f"No policy trained at {k} = {ref:g} was tested here (only {k} = {trained}), so "
+              f"there is nothing to pair by seed: the tables against the {name} policy are left "
+              "out."]
+    else:
+      out += [f"| test {k} | matching | {name} | matching - {name} |", "|---:|---:|---:|---:|"]
+      for v, h in match[match.robot == robot].groupby("value"):
+        out.append(f"| {v:g} | {_cell(h.policy)} | {_cell(h.reference)} | "
+                   f"{_cell(h.policy - h.reference)} |")
+      out += ["", f"Tested at {k} = {ref:g}:", "",
+              f"| trained {k} | its policy | {name} | difference |", "|---:|---:|---:|---:|"]
+      for v, h in at_ref[at_ref.robot == robot].groupby("value"):
+        out.append(f"| {v:g} | {_cell(h.policy)} | {_cell(h.reference)} | "
+                   f"{_cell(h.policy - h.reference)} |")
     full = df[df.robot == robot].groupby(["train_value", "test_value"]).test_return.mean()
     tests = sorted(df[df.robot == robot].test_value.unique())
     out += ["", f"Every trained {k} (rows) x test {k} (columns), mean over seeds:", "",

@@ -130,6 +130,24 @@ def test_torque_cross_test_compares_each_lambda_policy_on_the_original_robot():
     CrossTest("torque_scale", "lambda", 1.0, "lambda = 1", lines=("both",))
 
 
+def test_a_cross_test_without_the_reference_policy_says_so_instead_of_empty_tables():
+  """Only the lambda = 1.6 policies were tested (the lambda = 1 run kept no checkpoints): the
+  paired tables have nothing to pair, so they are replaced by a sentence; the all-pairs table
+  and the other robot's paired tables stay."""
+  rows = [{"robot": robot, "seed": seed, "train_value": tr, "test_value": te,
+           "test_return": 100 * tr + 10 * te + seed}
+          for robot, trains in (("walker2d", (1.6,)), ("hopper", (1.0, 1.6)))
+          for seed in range(3) for tr in trains for te in (0.6, 1.0, 1.6)]
+  cross = CrossTest("torque_scale", "lambda", 1.0, "lambda = 1", lines=("at_reference",))
+  md = generalisation_markdown(pd.DataFrame(rows), cross)
+  walker, hopper = md.split("### walker2d")[1].split("### hopper")
+  assert "No policy trained at lambda = 1 was tested here (only lambda = 1.6)" in walker
+  assert "| test lambda |" not in walker and "| trained lambda |" not in walker
+  assert "| 1.6 | 167.0 | 171.0 | 177.0 |" in walker      # 160 + 10 test + mean seed 1
+  assert "No policy" not in hopper
+  assert "| 1.6 | 171.0 [170.0, 172.0] | 111.0 [110.0, 112.0] | 60.0 [60.0, 60.0] |" in hopper
+
+
 def test_two_seeds_give_a_gap_but_no_direction():
   df = _curves({**{("base", s): [0.0] * 5 for s in range(2)},
                 **{("up", s): [10.0 + s] * 5 for s in range(2)}})
