@@ -68,7 +68,8 @@ def _read_json(path: str) -> dict:
 
 def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: bool) -> dict:
   """{"folder", "seed", "period"...} of the section's trained baseline on ``robot`` (cached in
-  <section>/stages.json), or {"waiting": why} while the baseline is not finished."""
+  <section>/stages.json) with its "job" and located "run" folder (not cached), or {"waiting":
+  why} while the baseline is not finished."""
   ref = next(e for e in entries if e.section == sec.name and e.robot == robot
              and e.cond.name == sec.reference)
   folder = locate(ref.job, s.out, s.config, s.seeds)
@@ -94,8 +95,6 @@ def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: 
   if changed:
     os.makedirs(os.path.dirname(_stage_file(s, sec.name)), exist_ok=True)
     write_json(_stage_file(s, sec.name), cache)
-  # the checkpoint a finished run saves last: its evaluation periods (run.runner)
-  info.update(path=folder.path, final_step=folder.n_total - 1)
   return {**info, "job": ref.job, "run": folder}
 
 
@@ -131,7 +130,9 @@ def _baseline_actor(s: Settings, robot: str, info: dict, opts: dict,
   baseline's last checkpoint (its step follows from the run's config, so a results tree copied
   without checkpoints still finds its finished runs: jobs compare the actor by folder name,
   seed and step); (None, why) when that run is still to train and the checkpoint is missing."""
-  rep = f"{os.path.abspath(info['path'])}:{info['seed']}@{info['final_step']}"
+  run = info["run"]
+  final_step = run.n_total - 1        # the checkpoint a finished run saves last (run.runner)
+  rep = f"{os.path.abspath(run.path)}:{info['seed']}@{final_step}"
   job = make_job(robot, dataclasses.replace(cond, options=opts, representation=rep), s.config)
   done = locate(job, s.out, s.config, s.seeds)
   if done is None or not done.finished:
@@ -139,14 +140,14 @@ def _baseline_actor(s: Settings, robot: str, info: dict, opts: dict,
       check_pinned(rep)
     except ValueError as e:       # e.g. a folder unpacked without its checkpoints
       # run.runner writes no checkpoint after a segment where any run of the program diverged
-      own = diverged_seeds(job_curves(info["job"], info["run"]))
-      bad = own or diverged_seeds(info["run"].curves)
+      own = diverged_seeds(job_curves(info["job"], run))
+      bad = own or diverged_seeds(run.curves)
       if bad:
         who = "the baseline" if own else "another condition of the baseline's program"
         runs = "; ".join(f"{c}: seed(s) {' '.join(map(str, v))}" for c, v in bad.items())
         return None, (f"{who} diverged ({runs}) in its last segment, so the baseline's last "
-                      f"checkpoint ({info['final_step']}) was never written: retrain it "
-                      f"(remove {info['path']})")
+                      f"checkpoint ({final_step}) was never written: retrain it "
+                      f"(remove {run.path})")
       return None, f"the baseline's policies cannot be read ({e})"
   return job, ""
 

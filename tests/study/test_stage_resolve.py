@@ -57,8 +57,8 @@ def _info(base, seed=1):
   """_baseline_info's answer for the finished baseline in ``base``."""
   ref = next(c for c in SECTIONS["representation"].conditions("hopper", 400)
              if c.name == "baseline")
-  return {"folder": os.path.basename(base), "seed": seed, "path": base, "final_step": 2,
-          "job": make_job("hopper", ref, TINY), "run": read_folder(base)}
+  return {"folder": os.path.basename(base), "seed": seed, "job": make_job("hopper", ref, TINY),
+          "run": read_folder(base)}
 
 
 def test_the_actor_is_compared_by_folder_name_seed_and_step():
