@@ -19,11 +19,13 @@ run: $(STAMP)
 	$(BIN)/python -m envdesign_jax.train
 
 # The tests CI runs (skips those marked slow), after the linter; first the system libraries of
-# the headless render tests (EGL, tools/install_sysdeps.sh).
+# the headless render tests (EGL, tools/install_sysdeps.sh). Two workers (pytest-xdist; CI has
+# 2 cores and the tests are dominated by single-threaded XLA compiles), one test file each at a
+# time so that a file's shared compiled fixtures are built once.
 test: $(STAMP)
 	bash tools/install_sysdeps.sh
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q --durations=30
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile --durations=30
 
 # The wheel as a user installs it: built, installed (not editable) with its dependencies into a
 # fresh venv outside the repository and tried there (tools/check_wheel.sh; CI runs it).

@@ -23,6 +23,7 @@ export JAX_PLATFORMS="${JAX_PLATFORMS:-cpu}"
 # unless XLA_FLAGS is set; set below only where the installed XLA knows them (jaxlib 0.11 aborts
 # on --xla_cpu_use_fusion_emitters)
 FAST_FLAGS="--xla_cpu_use_fusion_emitters=false --xla_cpu_parallel_codegen_split_count=1"
+FAST_FLAGS="$FAST_FLAGS --xla_llvm_disable_expensive_passes=true"
 
 step "copying the source to $WORK/src"
 mkdir -p "$WORK/src" "$WORK/dist" "$WORK/run"

@@ -9,6 +9,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -48,11 +49,15 @@ def test_results_do_not_depend_on_the_number_of_devices(tmp_path):
   assert len(set(np.round(one["test_return"], 3))) > 3
 
 
+@pytest.mark.slow
 def test_a_real_robot_on_two_devices_and_a_lone_seed_match_the_batch(tmp_path):
   """Hopper (MJX data holds zero-size arrays) trains sharded over 2 virtual CPU devices, resumes
   there, and every seed's curve equals its curve in a 1-device batch; a lone seed (run beside a
   padding seed) equals its curve in the batch of 2 exactly (issue 12). 2 vs 1 devices: float32
-  round-off (the sharded program compiles apart; seen 2e-5 relative by the third evaluation)."""
+  round-off (the sharded program compiles apart; seen 2e-5 relative by the third evaluation).
+  Marked slow: four Hopper TD3 compiles in a child process, the longest test of the suite (951 s
+  of a 2 h CI sim on a slow 2-core machine); the toy sweep above covers sharding, padding and
+  resume in CI."""
   r = _run_on_devices("tests.helpers.sharded_robot", 2, tmp_path, timeout=1800)
   assert r["n_devices_visible"] == 2
   assert r["lone_1dev"]["1"] == r["pair_1dev"]["1"]              # bit for bit
