@@ -21,11 +21,12 @@ run: $(STAMP)
 # The tests CI runs (skips those marked slow), after the linter; first the system libraries of
 # the headless render tests (EGL, tools/install_sysdeps.sh). Two workers (pytest-xdist; CI has
 # 2 cores and the tests are dominated by single-threaded XLA compiles), one test file each at a
-# time so that a file's shared compiled fixtures are built once.
+# time so that a file's shared compiled fixtures are built once, the long files first (the
+# order is tests/conftest.py's LONG_FILES_FIRST).
 test: $(STAMP)
 	bash tools/install_sysdeps.sh
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile --durations=30
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile --no-loadscope-reorder --durations=30
 
 # The wheel as a user installs it: built, installed (not editable) with its dependencies into a
 # fresh venv outside the repository and tried there (tools/check_wheel.sh; CI runs it).

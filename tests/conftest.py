@@ -7,8 +7,9 @@ os.environ.setdefault("JAX_PLATFORMS", "cpu")
 # 8.1 s on 2 cores) for the same run time; the tests are dominated by compilation. Set only where
 # the installed XLA knows the flags (jaxlib 0.11.2, which pip takes on Python 3.12, aborts on an
 # unknown --xla_cpu_use_fusion_emitters): one probe in a subprocess, before jax is imported here.
-# --xla_llvm_disable_expensive_passes: LLVM's costly optimisation passes off, about halves the
-# compile of a tiny Hopper TD3 program with bit-identical results (benchmarks/RESULTS.md).
+# --xla_llvm_disable_expensive_passes: LLVM's costly optimisation passes off; a tiny Hopper TD3
+# program compiled in 349 s instead of 655 s with bit-identical returns (one sample each, taken
+# one after the other under load; benchmarks/RESULTS.md, benchmarks/compile_flags.py).
 _FAST_FLAGS = ("--xla_cpu_use_fusion_emitters=false --xla_cpu_parallel_codegen_split_count=1"
                " --xla_llvm_disable_expensive_passes=true")
 if "XLA_FLAGS" not in os.environ:
@@ -17,3 +18,27 @@ if "XLA_FLAGS" not in os.environ:
     env={**os.environ, "XLA_FLAGS": _FAST_FLAGS}, capture_output=True)
   if _probe.returncode == 0:
     os.environ["XLA_FLAGS"] = _FAST_FLAGS
+
+
+# The files whose tests take minutes, longest first (measured: the per-test durations of a CI
+# sim, summed per file). `make test` runs two workers that take whole files in this order
+# (pytest-xdist: -n 2 --dist loadfile --no-loadscope-reorder), so the long files start first and
+# the two workers end together instead of one finishing a long file alone.
+LONG_FILES_FIRST = (
+  "tests/study/test_sections_run.py",
+  "tests/env/test_locomotion.py",
+  "tests/test_notebook.py",
+  "tests/td3/test_hopper_learns.py",
+  "tests/parity/test_checks.py",
+  "tests/cli/test_train.py",
+  "tests/test_brax.py",
+  "tests/run/test_sharding.py",
+  "tests/gymnasium_env/test_vector.py",
+  "tests/env/test_fuzz.py",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+  rank = {path: i for i, path in enumerate(LONG_FILES_FIRST)}
+  # a stable sort: the other files, and the tests within a file, keep their order
+  items.sort(key=lambda item: rank.get(item.nodeid.split("::")[0], len(rank)))
