@@ -31,7 +31,6 @@ LONG_FILES_FIRST = (
   "tests/td3/test_hopper_learns.py",
   "tests/parity/test_checks.py",
   "tests/cli/test_train.py",
-  "tests/test_brax.py",
   "tests/run/test_sharding.py",
   "tests/gymnasium_env/test_vector.py",
   "tests/env/test_fuzz.py",

@@ -46,7 +46,10 @@ def test_device_put_replicated_shim():
   assert callable(jax.device_put_replicated)
 
 
+@pytest.mark.slow
 def test_brax_ppo_runs_on_the_registered_env():
+  """Marked slow (brax's PPO compiles its own training and evaluation programs: 362 s of a CI
+  sim on a slow 2-core machine); test_brax_learning.py, slow too, runs the trainer longer."""
   env = brax_envs.get_environment("envdesign_hopper")
   progress = []
   make_policy, params, _ = ppo.train(
