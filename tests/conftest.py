@@ -28,7 +28,6 @@ LONG_FILES_FIRST = (
   "tests/study/test_sections_run.py",
   "tests/env/test_locomotion.py",
   "tests/test_notebook.py",
-  "tests/td3/test_hopper_learns.py",
   "tests/parity/test_checks.py",
   "tests/cli/test_train.py",
   "tests/run/test_sharding.py",
