@@ -22,6 +22,7 @@ BASE = "--xla_cpu_use_fusion_emitters=false --xla_cpu_parallel_codegen_split_cou
 SETS = {
   "tests' flags before": BASE,
   "+ disable_expensive_passes": BASE + " --xla_llvm_disable_expensive_passes=true",
+  "+ backend_optimization_level=0": BASE + " --xla_backend_optimization_level=0",
 }
 
 _CHILD = r"""

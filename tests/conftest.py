@@ -20,10 +20,11 @@ if "XLA_FLAGS" not in os.environ:
     os.environ["XLA_FLAGS"] = _FAST_FLAGS
 
 
-# The files whose tests take minutes, longest first (measured: the per-test durations of a CI
-# sim, summed per file). `make test` runs two workers that take whole files in this order
-# (pytest-xdist: -n 2 --dist loadfile --no-loadscope-reorder), so the long files start first and
-# the two workers end together instead of one finishing a long file alone.
+# The files whose tests take minutes, longest first (estimated from the 30 slowest tests that
+# two CI sims of 2026-12-20 printed, summed per file). `make test` runs two workers that take
+# whole files in this order (pytest-xdist: -n 2 --dist loadfile --no-loadscope-reorder), so the
+# long files start first and the two workers end together instead of one finishing a long file
+# alone.
 LONG_FILES_FIRST = (
   "tests/study/test_sections_run.py",
   "tests/env/test_locomotion.py",
