@@ -6,9 +6,10 @@ Defaults: the paper's budget (1M env steps, 10 seeds 0..9, the study's TD3 setti
 full). Several sections named together train together: a run they share (every baseline) is
 trained once, and conditions sharing a static config are one program. Writes <out>/<section>/
 (curves.csv, figure.png, table.md/csv, findings.json, README.md), <out>/runs/<robot>/ (the run
-folders) and <out>/STUDY.md. Rerunning trains only what is missing; --conditions trains only
-the named conditions (the outputs still cover every condition and say which are missing), so a
-section can be trained in parts that each fit the time at hand.
+folders) and <out>/STUDY.md; with --robots, a section's outputs cover those robots and every
+other robot that has a run of the section in <out>. Rerunning trains only what is missing;
+--conditions trains only the named conditions (the outputs still cover every condition and say
+which are missing), so a section can be trained in parts that each fit the time at hand.
 """
 from __future__ import annotations
 

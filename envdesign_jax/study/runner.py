@@ -41,6 +41,22 @@ def _plan(sections, robots, s: Settings) -> list[Entry]:
   return entries
 
 
+def _others_with_runs(sections, robots, s: Settings) -> list[Entry]:
+  """The entries of each section's robots that ``robots`` leaves out but that have a run of the
+  section under ``s.out`` already: a call for some robots rewrites a section's outputs over every
+  robot it has results for, not over those robots alone."""
+  if robots is None:
+    return []
+  extra = []
+  for sec in sections:
+    for robot in (r for r in sec.robots if r not in robots):
+      mine = _plan([sec], [robot], s)
+      if any(e.job is not None and locate(e.job, s.out, s.config, s.seeds) is not None
+             for e in mine):
+        extra += mine
+  return extra
+
+
 def check_conditions(sections, robots, budget: int, names) -> tuple[str, ...] | None:
   """``names`` (condition names to train, or None for all) checked against the conditions of
   ``sections`` on ``robots``: a clear error naming any that none of them has."""
@@ -244,7 +260,8 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
                  train: bool = True, only=None) -> dict:
   """Trains what is missing of ``sections`` (on ``robots``, default each section's own; of the
   conditions named in ``only`` if given), then writes every section's outputs, over all their
-  conditions, and STUDY.md. Returns {section: (curves, status)}."""
+  conditions and over ``robots`` and every other robot with a run of the section under
+  ``s.out``, and STUDY.md. Returns {section: (curves, status)}."""
   only = check_conditions(sections, robots, s.config.total_steps, only)
   entries = _plan(sections, robots, s)
 
@@ -253,14 +270,17 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
   taken = {}
   if train:
     taken = train_jobs(jobs(), s)
-  _resolve(entries, sections, s)
+  everyone = entries + _others_with_runs(sections, robots, s)
+  order = {(sec.name, r): i for sec in sections for i, r in enumerate(sec.robots)}
+  everyone.sort(key=lambda e: order.get((e.section, e.robot), len(order)))   # stable
+  _resolve(everyone, sections, s)
   if train:   # only the jobs the stages have just made possible: no group the first pass took
     # up (stopped at the deadline, diverged, ...) is taken up again past --max-minutes
     train_jobs(jobs(), s, skip=taken)
   out = {}
   for sec in sections:
-    gen, skipped = _generalisation(sec, entries, s) if sec.generalisation else (None, [])
-    curves, status = collect(sec.name, entries, s)
+    gen, skipped = _generalisation(sec, everyone, s) if sec.generalisation else (None, [])
+    curves, status = collect(sec.name, everyone, s)
     info = _read_json(_stage_file(s, sec.name))
     report.write_section(sec, curves, status, s, command, stage_info=info, generalisation=gen,
                          trained=train, not_cross_tested=skipped)

@@ -86,6 +86,34 @@ def test_rerunning_trains_nothing(termination, monkeypatch):
   assert "cmd report" not in readme
 
 
+def test_a_call_for_another_robot_keeps_the_robots_with_results(termination, tmp_path,
+                                                                 monkeypatch):
+  """--robots walker2d on a folder where Hopper's termination runs finished: the section's
+  outputs cover Hopper (finished, unchanged numbers) and Walker2D (not started), and no robot
+  without a run of the section (HalfCheetah, Ant)."""
+  out = tmp_path / "study"
+  shutil.copytree(termination, out)
+  before = pd.read_csv(out / "termination" / "table.csv")
+  calls = []
+
+  def stopped(robot, config, seeds, path, **kw):
+    calls.append(robot)
+    return types.SimpleNamespace(finished=False)
+  monkeypatch.setattr(study_train, "train_run", stopped)
+  run_sections([SECTIONS["termination"]], ["walker2d"], _settings(out), "cmd walker2d")
+  assert calls == ["walker2d"]
+  after = pd.read_csv(out / "termination" / "table.csv")
+  pd.testing.assert_frame_equal(after, before)
+  readme = (out / "termination" / "README.md").read_text()
+  assert "| walker2d | time limit terminal | not started |" in readme
+  assert "| hopper | infinite bootstrap | finished |" in readme
+  assert "halfcheetah" not in readme and "| ant |" not in readme
+  fj = json.load(open(out / "termination" / "findings.json"))
+  assert [f["robot"] for f in fj["findings"]] == ["hopper"]
+  assert fj["missing"] == ["walker2d time limit terminal: not started",
+                           "walker2d infinite bootstrap: not started"]
+
+
 def test_a_cut_off_section_lists_what_is_missing(tmp_path, monkeypatch):
   """No time left: nothing starts; the README and STUDY.md say what is missing."""
   monkeypatch.setattr(study_train, "train_run", lambda *a, **k: pytest.fail("trained"))
