@@ -41,20 +41,26 @@ def _plan(sections, robots, s: Settings) -> list[Entry]:
   return entries
 
 
-def _others_with_runs(sections, robots, s: Settings) -> list[Entry]:
-  """The entries of each section's robots that ``robots`` leaves out but that have a run of the
-  section under ``s.out`` already: a call for some robots rewrites a section's outputs over every
-  robot it has results for, not over those robots alone."""
-  if robots is None:
-    return []
-  extra = []
+def _report_entries(sections, robots, entries, s: Settings) -> list[Entry]:
+  """What the outputs cover, section by section in each section's robot order: the planned
+  ``entries`` and, where ``robots`` names only some robots, the entries of every other robot of
+  the section that has a run of it under ``s.out`` already (a call for some robots rewrites a
+  section's outputs over every robot it has results for, not over those robots alone)."""
+  planned: dict[tuple, list[Entry]] = {}
+  for e in entries:
+    planned.setdefault((e.section, e.robot), []).append(e)
+  out = []
   for sec in sections:
-    for robot in (r for r in sec.robots if r not in robots):
+    named = robots or sec.robots
+    for robot in dict.fromkeys([*sec.robots, *named]):
+      if robot in named:
+        out += planned.get((sec.name, robot), [])
+        continue
       mine = _plan([sec], [robot], s)
       if any(e.job is not None and locate(e.job, s.out, s.config, s.seeds) is not None
              for e in mine):
-        extra += mine
-  return extra
+        out += mine
+  return out
 
 
 def check_conditions(sections, robots, budget: int, names) -> tuple[str, ...] | None:
@@ -270,9 +276,7 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
   taken = {}
   if train:
     taken = train_jobs(jobs(), s)
-  everyone = entries + _others_with_runs(sections, robots, s)
-  order = {(sec.name, r): i for sec in sections for i, r in enumerate(sec.robots)}
-  everyone.sort(key=lambda e: order.get((e.section, e.robot), len(order)))   # stable
+  everyone = _report_entries(sections, robots, entries, s)
   _resolve(everyone, sections, s)
   if train:   # only the jobs the stages have just made possible: no group the first pass took
     # up (stopped at the deadline, diverged, ...) is taken up again past --max-minutes
