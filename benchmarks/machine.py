@@ -1,5 +1,5 @@
 """Shared by the benchmark scripts: the machine a benchmark ran on, named for RESULTS.md (CPU
-model and cores, or the GPU), and the printing/writing of the table they make."""
+model, cores and vector ISA, or the GPU), and the printing/writing of the table they make."""
 import os
 import platform
 
@@ -8,16 +8,10 @@ def machine_name() -> str:
   import jax
   d = jax.devices()[0]
   if d.platform == "cpu":
-    model = platform.processor() or "cpu"
-    try:
-      with open("/proc/cpuinfo") as f:
-        for line in f:
-          if line.startswith("model name"):
-            model = line.split(":", 1)[1].strip()
-            break
-    except OSError:
-      pass
-    return f"CPU: {model} ({os.cpu_count()} cores)"
+    from envdesign_jax.run.run_info import cpu_info
+    cpu = cpu_info()
+    isa = f"; {', '.join(cpu['isa'])}" if cpu["isa"] else ""
+    return f"CPU: {cpu['model'] or platform.processor() or 'cpu'} ({os.cpu_count()} cores{isa})"
   return f"GPU: {d.device_kind} (x{jax.device_count()})"
 
 

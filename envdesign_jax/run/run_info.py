@@ -11,6 +11,9 @@ A call that finds the run finished writes nothing. Each record holds:
     periods_at_start, periods_at_end   evaluation periods done before / after the call
     command, cwd                sys.argv and the working directory
     hostname, python, platform
+    cpu                         {"model", "cores", "isa"}: the CPU's model name and which of
+                                ISA's vector instruction sets it has (from /proc/cpuinfo; None where
+                                unreadable): CPU training speed depends on them
     git                         {"commit", "dirty", "changes", "checkout"} of the git checkout the
                                 package was imported from, as it was at import; all None when
                                 it is not one (an installed wheel), except commit, which is
@@ -49,6 +52,8 @@ JAX_CONFIG = ("jax_enable_x64", "jax_default_matmul_precision", "jax_default_prn
 # the checkout's root: the folder that holds this package (envdesign_jax/run/ -> two up)
 SOURCE_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 _MAX_CHANGES = 20
+# vector instruction sets that change how fast XLA's CPU code runs (the /proc/cpuinfo flag names)
+ISA = ("avx512f", "avx512_bf16", "avx512_vnni", "amx_tile", "avx2", "fma", "avx")
 # the commit of the code where it runs from no git checkout: a device machine gets a copy of the
 # working tree or a wheel, and the GPU study's command passes the sha (experiments/gpu/README.md)
 COMMIT_ENV = "ENVDESIGN_COMMIT"
@@ -100,6 +105,27 @@ def package_versions(names=PACKAGES) -> dict:
   return out
 
 
+def cpu_info(path: str = "/proc/cpuinfo") -> dict:
+  """{"model", "cores", "isa"}: the first CPU's model name and which of ``ISA`` its flags list
+  (model and isa None where ``path`` cannot be read, as on a machine without /proc)."""
+  model = flags = None
+  try:
+    with open(path) as f:
+      for line in f:
+        key, _, value = line.partition(":")
+        key = key.strip()
+        if key == "model name" and model is None:
+          model = value.strip()
+        elif key == "flags" and flags is None:
+          flags = set(value.split())
+        if model is not None and flags is not None:
+          break
+  except OSError:
+    pass
+  return {"model": model, "cores": os.cpu_count(),
+          "isa": None if flags is None else [x for x in ISA if x in flags]}
+
+
 def _now() -> str:
   return datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
 
@@ -113,7 +139,7 @@ def record(started: float, periods_at_start: int) -> dict:
       .isoformat(timespec="seconds"),
       "ended_utc": None, "periods_at_start": int(periods_at_start), "periods_at_end": None,
       "command": list(sys.argv), "cwd": os.getcwd(), "hostname": socket.gethostname(),
-      "python": platform.python_version(), "platform": platform.platform(),
+      "python": platform.python_version(), "platform": platform.platform(), "cpu": cpu_info(),
       "git": source_state(), "packages": package_versions(), "env": env,
       "jax_config": {k: getattr(jax.config, k) for k in JAX_CONFIG},
       "devices": [{"id": d.id, "platform": d.platform, "kind": d.device_kind,

@@ -167,3 +167,17 @@ def test_the_record_names_the_code_imported_not_a_later_commit(checkout):
   rec, now = json.loads(out.stdout.splitlines()[-1])
   assert rec == {"commit": imported, "dirty": False, "changes": [], "checkout": str(root)}
   assert now["commit"] not in (imported, first) and now["dirty"] is True
+
+
+def test_cpu_info_reads_the_model_and_the_vector_isa(tmp_path):
+  f = tmp_path / "cpuinfo"
+  f.write_text("processor\t: 0\nmodel name\t: AMD EPYC 7B13\nflags\t\t: fpu sse2 avx fma avx2 "
+               "avx512f avx512bw\n\nprocessor\t: 1\nmodel name\t: other\nflags\t\t: fpu\n")
+  info = run_info.cpu_info(str(f))
+  assert info["model"] == "AMD EPYC 7B13"
+  assert info["isa"] == ["avx512f", "avx2", "fma", "avx"]        # in ISA's order, first CPU only
+  assert info["cores"] == os.cpu_count()
+  assert run_info.cpu_info(str(tmp_path / "missing")) == {"model": None, "cores": os.cpu_count(),
+                                                          "isa": None}
+  here = run_info.record(0.0, 0)["cpu"]
+  assert set(here) == {"model", "cores", "isa"} and here["cores"] == os.cpu_count()
