@@ -2,13 +2,12 @@
 
 The CPU test suite is dominated by XLA compiles (single-threaded). Each flag set runs in its own
 fresh process (XLA reads XLA_FLAGS once, at start), the sets taking turns, ``--repeats`` times;
-each process lowers and compiles a vmapped TD3 program and runs it once. By default the program
-is the tests' TINY one (Hopper, 2 seeds, 400 env steps, 16-16 networks); ``--robot``,
-``--seeds``, ``--steps``, ``--start-steps`` and ``--hidden`` make it a study-sized one, whose run
-time is what a long CPU training run pays. Printed: the median compile and run seconds per set
+each process lowers and compiles a vmapped TD3 program and runs it once. By default the program is
+the tests' TINY one (Hopper, 2 seeds, 400 env steps, 16-16 networks); ``--robot``, ``--seeds``,
+``--steps``, ``--start-steps``, ``--eval-every`` and ``--hidden`` make it a study-sized one, whose
+run time is what a long CPU training run pays. Printed: the median compile and run seconds per set
 (and the run's microseconds per env step), their ratios to the first set, and whether every set
-returned the same test returns bit for bit (the flags must not change a number the tests
-compare).
+returned the same test returns bit for bit (the flags must not change a number the tests compare).
 
   JAX_PLATFORMS=cpu python -m benchmarks.compile_flags --repeats 2 --out benchmarks/results/x.json
   JAX_PLATFORMS=cpu python -m benchmarks.compile_flags --repeats 2 --robot walker2d --seeds 5 \
@@ -81,6 +80,9 @@ def main(argv=None) -> None:
   a = ap.parse_args(argv)
   if a.repeats < 1:
     ap.error(f"--repeats must be at least 1, got {a.repeats}")
+  from envdesign_jax.robots import ROBOTS
+  if a.robot not in ROBOTS:
+    ap.error(f"unknown --robot {a.robot!r}; robots: {', '.join(ROBOTS)}")
   if (a.seeds < 1 or a.steps < 1 or not 0 <= a.start_steps <= a.steps or a.eval_every < 1
       or a.steps % a.eval_every):
     ap.error(f"need --seeds >= 1, 0 <= --start-steps <= --steps and --steps a multiple of "
