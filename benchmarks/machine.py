@@ -1,7 +1,5 @@
 """Shared by the benchmark scripts: the machine a benchmark ran on, named for RESULTS.md (CPU
 model, cores and vector ISA, or the GPU), and the printing/writing of the table they make."""
-import os
-import platform
 
 
 def machine_name() -> str:
@@ -11,7 +9,7 @@ def machine_name() -> str:
     from envdesign_jax.run.run_info import cpu_info
     cpu = cpu_info()
     isa = f"; {', '.join(cpu['isa'])}" if cpu["isa"] else ""
-    return f"CPU: {cpu['model'] or platform.processor() or 'cpu'} ({os.cpu_count()} cores{isa})"
+    return f"CPU: {cpu['model'] or 'cpu'} ({cpu['cores']} cores{isa})"
   return f"GPU: {d.device_kind} (x{jax.device_count()})"
 
 
