@@ -126,6 +126,40 @@ def cpu_info(path: str = "/proc/cpuinfo") -> dict:
           "isa": None if flags is None else [x for x in ISA if x in flags]}
 
 
+# the first line of /proc/stat: the machine's CPU time since boot, in ticks, in this order
+CPU_FIELDS = ("user", "nice", "system", "idle", "iowait", "irq", "softirq", "steal")
+
+
+def cpu_times(path: str = "/proc/stat") -> list[int] | None:
+  """The machine's CPU ticks since boot per CPU_FIELDS (all CPUs together); None where ``path``
+  cannot be read or does not start with a "cpu" line of at least 8 numbers."""
+  try:
+    with open(path) as f:
+      head = f.readline().split()
+    if head[:1] != ["cpu"] or len(head) < 1 + len(CPU_FIELDS):
+      return None
+    return [int(x) for x in head[1:1 + len(CPU_FIELDS)]]
+  except (OSError, ValueError):
+    return None
+
+
+def cpu_shares(before: list[int] | None, after: list[int] | None) -> dict | None:
+  """Where the machine's CPU time went between two cpu_times() readings, as fractions of it:
+  "busy" (user, nice, system, irq, softirq: every process, not only this one), "idle" (idle,
+  iowait) and "steal" (time the hypervisor gave to other guests: a virtual machine whose steal
+  is high trains slower with the same code). None when either reading is missing or no time
+  passed."""
+  if before is None or after is None:
+    return None
+  d = dict(zip(CPU_FIELDS, (b - a for a, b in zip(before, after))))
+  total = sum(d.values())
+  if total <= 0:
+    return None
+  busy = d["user"] + d["nice"] + d["system"] + d["irq"] + d["softirq"]
+  return {"busy": round(busy / total, 4), "idle": round((d["idle"] + d["iowait"]) / total, 4),
+          "steal": round(d["steal"] / total, 4)}
+
+
 def _now() -> str:
   return datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
 

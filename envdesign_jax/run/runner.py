@@ -14,7 +14,8 @@ jitted call per evaluation period, and after every segment of ``segment_evals`` 
     <run_dir>/checkpoints/<n>  orbax (run.checkpoint): "agent", "rest" (off with
                                checkpoint_buffer=False), "meta" (JSON: evaluation periods done,
                                the metrics so far)
-    <run_dir>/timing.json      compile and run wall times, steps/s
+    <run_dir>/timing.json      compile and run wall times, steps/s, and the machine's CPU
+                               shares while training (busy / idle / steal: run_info.cpu_shares)
 
 A call on a folder with a checkpoint of the same run continues from it; the result equals an
 uninterrupted run exactly (same compiled functions, same state, same keys).
@@ -267,7 +268,7 @@ def _segment_estimate(run: _Run, segment_evals: int, device) -> float:
     return 0.0
 
 
-def _write_timing(run: _Run, wall_s, compile_s, ran, run_s, device):
+def _write_timing(run: _Run, wall_s, compile_s, ran, run_s, device, cpu_share):
   n_runs = len(run.seeds) * len(run.conditions)
   steps = ran * run.td3.period_steps
   path = os.path.join(run.run_dir, "timing.json") if jax.process_index() == 0 else os.devnull
@@ -275,8 +276,8 @@ def _write_timing(run: _Run, wall_s, compile_s, ran, run_s, device):
     json.dump({"wall_s_this_call": wall_s, "compile_s": compile_s, "periods_this_call": ran,
                "train_s_this_call": run_s,
                "agent_steps_per_s_all_runs": steps * n_runs / max(run_s, 1e-9),
-               "us_per_training_step": 1e6 * run_s / max(steps, 1), "device": device}, f,
-              indent=2)
+               "us_per_training_step": 1e6 * run_s / max(steps, 1), "device": device,
+               "machine_cpu_while_training": cpu_share}, f, indent=2)
 
 
 def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
@@ -363,18 +364,18 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
             f"{run.td3.period_steps} agent steps)")
     state, done, rows = restored if restored is not None else _start(run)
 
-    run_t0 = time.time()
+    run_t0, cpu_t0 = time.time(), run_info.cpu_times()
     deadline = None if max_minutes is None else t0 + 60.0 * max_minutes
     first_seg_s = (_segment_estimate(run, segment_evals, record["device"])
                    if restored is not None and deadline is not None else 0.0)
     state, done, rows, ran = _train_periods(run, state, done, rows, segment_evals, max_periods,
                                             mngr if checkpoint else None, checkpoint_buffer,
                                             deadline, first_seg_s)
-    run_s = time.time() - run_t0
+    run_s, cpu_share = time.time() - run_t0, run_info.cpu_shares(cpu_t0, run_info.cpu_times())
     df = run.write_curves(rows)
     _export(run, state, record, env_obj, done)
     if ran:          # a call that trained nothing keeps the last call's timing (its estimate)
-      _write_timing(run, time.time() - t0, compile_s, ran, run_s, record["device"])
+      _write_timing(run, time.time() - t0, compile_s, ran, run_s, record["device"], cpu_share)
     run_info.finish(run_dir, done)
   finally:
     if mngr is not None:

@@ -181,3 +181,32 @@ def test_cpu_info_reads_the_model_and_the_vector_isa(tmp_path):
                                                           "isa": None}
   here = run_info.record(0.0, 0)["cpu"]
   assert set(here) == {"model", "cores", "isa"} and here["cores"] == os.cpu_count()
+
+
+def test_cpu_shares_split_the_machine_time_into_busy_idle_and_steal(tmp_path):
+  f = tmp_path / "stat"
+  f.write_text("cpu  100 20 30 400 5 1 4 40 0 0\ncpu0 50 10 15 200 2 0 2 20 0 0\n")
+  before = run_info.cpu_times(str(f))
+  assert before == [100, 20, 30, 400, 5, 1, 4, 40]       # the all-CPU line, guest columns left out
+  # 200 ticks pass: busy 20+60+10+0+10 = 100, idle 30+10 = 40, steal 60
+  after = [120, 80, 40, 430, 15, 1, 14, 100]
+  assert run_info.cpu_shares(before, after) == {"busy": 0.5, "idle": 0.2, "steal": 0.3}
+  assert run_info.cpu_shares(before, before) is None                # no time passed
+  assert run_info.cpu_shares(None, after) is None
+  assert run_info.cpu_times(str(tmp_path / "missing")) is None
+  (tmp_path / "short").write_text("cpu  1 2 3\n")
+  assert run_info.cpu_times(str(tmp_path / "short")) is None
+  (tmp_path / "other").write_text("intr 1 2 3 4 5 6 7 8 9\n")
+  assert run_info.cpu_times(str(tmp_path / "other")) is None
+
+
+def test_timing_json_records_the_machine_cpu_shares_while_training(tmp_path):
+  d = str(tmp_path / "r")
+  run.train_run(POINT_MASS, RUN_CFG, run_dir=d, max_periods=1, **RUN_KW)
+  share = json.load(open(os.path.join(d, "timing.json")))["machine_cpu_while_training"]
+  if run_info.cpu_times() is None:
+    assert share is None                                    # no /proc/stat on this machine
+  else:
+    assert set(share) == {"busy", "idle", "steal"}
+    assert all(0.0 <= v <= 1.0 for v in share.values())
+    assert sum(share.values()) == pytest.approx(1.0, abs=2e-4)
