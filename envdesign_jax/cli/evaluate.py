@@ -21,7 +21,9 @@ def build_parser() -> argparse.ArgumentParser:
                   "deterministic episodes, mean return and length per seed.")
   p.add_argument("run_dir", help="a run folder written by python -m envdesign_jax.train")
   p.add_argument("--episodes", type=int, default=10, help="test episodes per seed (10)")
-  p.add_argument("--seed", type=int, default=12345, help="seed of the test episodes' keys")
+  p.add_argument("--seed", type=int, default=12345,
+                 help="key of the test starts, folded with each training seed: every seed's "
+                      "policies start from their own draw (12345)")
   p.add_argument("--out", default=None, help="write the table as CSV here")
   p.add_argument("--per-episode", action="store_true",
                  help="one row per test episode (return, length) instead of per seed")

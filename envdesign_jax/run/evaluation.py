@@ -6,6 +6,7 @@ import functools
 import os
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 import pandas as pd
 
@@ -39,11 +40,21 @@ def _policies(run_dir: str, step: int | None, env, factors: dict):
   return td3.env, td3.nets, agent.actor, eval_params, td3.eval_max_steps, record
 
 
+def start_keys(key_seed: int, seeds) -> jax.Array:
+  """[len(seeds)] keys of test starts, one per training seed: fold_in(PRNGKey(key_seed), seed).
+  A policy's starts depend on its seed only, not on its place in the batch or on the other
+  seeds, and a run's seeds together cover len(seeds) draws instead of one."""
+  base = jax.random.PRNGKey(key_seed)
+  return jnp.stack([jax.random.fold_in(base, int(s)) for s in seeds])
+
+
 def evaluate_run(run_dir: str, n_episodes: int = 10, seed: int = 12345, step: int | None = None,
                  env=None, per_episode: bool = False, **factors):
   """Tests a run's trained policies (its exported policy, or with ``step`` that checkpoint) on
   its eval condition with ``factors`` overridden (traced env factors). ``env``: the Env object
-  the run trained on when it was not a robot name. Returns a
+  the run trained on when it was not a robot name. Each seed's policies start from their own
+  ``n_episodes`` initial states (start_keys(seed, run seeds)), the same for every condition and
+  every ``factors``, so comparisons stay paired by seed. Returns a
   DataFrame: condition, seed, test_return, test_return_std, test_length; with ``per_episode``
   one row per test episode instead: condition, seed, episode, return, length."""
   env, nets, actor, eval_params, max_steps, record = _policies(run_dir, step, env, factors)
@@ -53,9 +64,8 @@ def evaluate_run(run_dir: str, n_episodes: int = 10, seed: int = 12345, step: in
     return run_episodes(env, params, functools.partial(nets.actor, actor), key, n_episodes,
                         max_steps)
 
-  key = jax.random.PRNGKey(seed)
-  f = jax.jit(jax.vmap(jax.vmap(one, in_axes=(0, None, None)), in_axes=(0, 0, None)))
-  ret, length = jax.device_get(f(actor, eval_params, key))
+  f = jax.jit(jax.vmap(jax.vmap(one, in_axes=(0, None, 0)), in_axes=(0, 0, None)))
+  ret, length = jax.device_get(f(actor, eval_params, start_keys(seed, record["seeds"])))
   rows = []
   for i, c in enumerate(conditions):
     for j, s in enumerate(record["seeds"]):

@@ -219,7 +219,8 @@ def write_section(sec, curves: pd.DataFrame, status: list[dict], s, command: str
                   trained: bool = True, not_cross_tested=()):
   """Writes the section's outputs (module docstring); ``command``: this call's command line,
   ``trained``: whether it trained (a --report-only call keeps the earlier commands' record);
-  ``not_cross_tested``: a line per finished run folder the cross-test could not read."""
+  ``not_cross_tested``: lines on the cross-test (runner._generalisation: the draw of its test
+  starts, and every finished run folder it could not read)."""
   d = os.path.join(s.out, sec.name)
   os.makedirs(d, exist_ok=True)
   curves.to_csv(os.path.join(d, "curves.csv"), index=False)

@@ -174,14 +174,27 @@ def _baseline_actor(s: Settings, robot: str, info: dict, opts: dict,
   return job, ""
 
 
-def _cached_rows(old: pd.DataFrame, robot: str, folder: str, conditions, want: int):
+# the draw of the cross-test rows cached before they named theirs: one key for every seed
+EARLIER_DRAW = f"key {stages.KEY_SEED} for every seed"
+
+
+def _cached_rows(old: pd.DataFrame, robot: str, folder: str, conditions, want: int,
+                 draw: str = stages.DRAW):
   """The cached generalisation rows of ``conditions`` of ``robot`` tested from run folder
-  ``folder`` (a basename: it hashes the config, budget and seeds), or None unless all ``want``
-  are there (a cache written before the folder column, or by another budget, is redone)."""
+  ``folder`` (a basename: it hashes the config, budget and seeds) with test starts of ``draw``,
+  or None unless all ``want`` are there (a cache written before the folder column, or by
+  another budget, is redone)."""
   if not len(old) or "folder" not in old.columns:
     return None
-  have = old[(old.robot == robot) & (old.folder == folder) & old.condition.isin(conditions)]
+  have = old[(old.robot == robot) & (old.folder == folder) & old.condition.isin(conditions)
+             & (old.draw == draw)]
   return have if len(have) == want else None
+
+
+def _testable(folder) -> bool:
+  """Whether a finished folder still has checkpoints to test its policies from."""
+  d = os.path.join(folder.path, "checkpoints")
+  return os.path.isdir(d) and bool(os.listdir(d))
 
 
 def _merge_rows(old: pd.DataFrame, new: pd.DataFrame, robots) -> pd.DataFrame:
@@ -194,12 +207,15 @@ def _merge_rows(old: pd.DataFrame, new: pd.DataFrame, robots) -> pd.DataFrame:
 def _generalisation(sec: Section, entries, s: Settings) -> tuple[pd.DataFrame | None, list]:
   """Every finished policy of a condition that sets the cross-test's factor, tested on every such
   value of the section (one program per folder); cached in <section>/generalisation.csv (rows
-  keyed by robot, run folder and condition) and redone only when rows are missing. Returns this
-  call's robots' rows (the file keeps those of the other robots too) and a line for every
-  finished folder that could not be tested."""
+  keyed by robot, run folder, condition and the draw of test starts) and redone only when rows
+  are missing. Returns this call's robots' rows (the file keeps those of the other robots too)
+  and lines for the README: each robot's draw of test starts, and every finished folder that
+  could not be tested."""
   factor = sec.generalisation.factor
   path = os.path.join(s.out, sec.name, "generalisation.csv")
   old = pd.read_csv(path) if os.path.isfile(path) else pd.DataFrame()
+  if len(old):
+    old["draw"] = old["draw"].fillna(EARLIER_DRAW) if "draw" in old.columns else EARLIER_DRAW
   frames, skipped = [], []
   robots = list(dict.fromkeys(e.robot for e in entries if e.section == sec.name))
   for robot in robots:
@@ -211,12 +227,23 @@ def _generalisation(sec: Section, entries, s: Settings) -> tuple[pd.DataFrame | 
       f = locate(e.job, s.out, s.config, s.seeds)
       if f is not None and f.finished:
         done.setdefault(f.path, (f, []))[1].append(e)
+
+    def cached(f, es, draw):
+      return _cached_rows(old, robot, os.path.basename(f.path), [e.cond.name for e in es],
+                          len(es) * len(values) * len(s.seeds), draw)
+    # one draw per robot, so that its table's comparisons stay paired: when a folder tested
+    # with the earlier draw can no longer be tested again (copied without its checkpoints),
+    # every folder of the robot keeps its earlier rows
+    stuck = [f for f, es in done.values() if cached(f, es, stages.DRAW) is None
+             and cached(f, es, EARLIER_DRAW) is not None and not _testable(f)]
+    draws = set()
     for f, es in done.values():
       folder = os.path.basename(f.path)
-      have = _cached_rows(old, robot, folder, [e.cond.name for e in es],
-                          len(es) * len(values) * len(s.seeds))
+      have = cached(f, es, EARLIER_DRAW) if stuck else None
+      have = cached(f, es, stages.DRAW) if have is None else have
       if have is not None:
         frames.append(have)
+        draws.add(have.draw.iloc[0])
         continue
       try:
         df = stages.cross_test(f, [e.job for e in es], factor, values, s.config.eval_episodes)
@@ -230,7 +257,18 @@ def _generalisation(sec: Section, entries, s: Settings) -> tuple[pd.DataFrame | 
       frames.append(df.assign(robot=robot, folder=folder, condition=df.condition.map(names),
                               train_value=df.condition.map(
                                   {condition_label(dict(e.job.traced)):
-                                   float(e.cond.options[factor]) for e in es})))
+                                   float(e.cond.options[factor]) for e in es}),
+                              draw=stages.DRAW))
+      draws.add(stages.DRAW)
+    if stuck:
+      where = ", ".join(os.path.relpath(f.path, s.out) for f in stuck)
+      skipped.append(f"{robot}: the test starts are the earlier draw ({EARLIER_DRAW}: the "
+                     f"same {s.config.eval_episodes} initial states for every policy), kept "
+                     f"because {where} has no checkpoints to test again")
+    elif draws:
+      skipped.append(f"{robot}: each seed's policies are tested from "
+                     f"{s.config.eval_episodes} initial states of their own ({stages.DRAW}), "
+                     "the same for every condition and test value")
   if not frames:
     return None, skipped
   out = pd.concat(frames, ignore_index=True)

@@ -12,7 +12,7 @@ import pandas as pd
 
 from envdesign_jax import stats
 from envdesign_jax.observation import estimate_period
-from envdesign_jax.run import condition_params, load_policies
+from envdesign_jax.run import condition_params, load_policies, start_keys
 from envdesign_jax.run.conditions import condition_label
 from envdesign_jax.run.summary import without_diverged
 from envdesign_jax.study.jobs import Folder, Job, job_curves
@@ -83,11 +83,20 @@ def check_baseline_first(job: Job, folder: Folder) -> None:
                      "be named as a representation")
 
 
+# what the cross-test's rows were drawn with (runner caches rows by it: rows of another draw
+# are tested again): every seed's own key (run.start_keys)
+KEY_SEED = 12345
+DRAW = f"key {KEY_SEED} folded with the seed"
+
+
 def cross_test(folder: Folder, jobs: list[Job], factor: str, values, n_episodes: int,
-               key_seed: int = 12345) -> pd.DataFrame:
+               key_seed: int = KEY_SEED) -> pd.DataFrame:
   """Every policy of ``jobs`` (all in ``folder``) tested on its test env with ``factor`` set to
-  each of ``values``, in one program. Returns rows: condition (the run's label), seed,
-  test_value, test_return (mean over n_episodes episodes)."""
+  each of ``values``, in one program. Each seed's policies start from their own draw of
+  ``n_episodes`` initial states (start_keys), the same for every condition and test value, so
+  comparisons stay paired by seed and a cell's mean covers len(seeds) x n_episodes starts.
+  Returns rows: condition (the run's label), seed, test_value, test_return (mean over
+  n_episodes episodes)."""
   td3, agent, record = load_policies(folder.path)
   idx = [folder.condition_index(j) for j in jobs]
   per_value = [condition_params(td3.env, td3.config, {**record["eval_kwargs"], factor: v},
@@ -100,14 +109,14 @@ def cross_test(folder: Folder, jobs: list[Job], factor: str, values, n_episodes:
                           n_episodes, td3.eval_max_steps)
     return jnp.mean(ret)
 
-  over_seeds = jax.vmap(one, in_axes=(0, None, None))
+  over_seeds = jax.vmap(one, in_axes=(0, None, 0))
   over_conds = jax.jit(jax.vmap(over_seeds, in_axes=(0, 0, None)))
-  # one compiled program per call, run once per test value (the same key for every value):
+  # one compiled program per call, run once per test value (the same keys for every value):
   # a third vmap over the values made XLA's CPU backend (jaxlib 0.10.2, fusion emitters on, as
   # outside the tests) crash with a segmentation fault while running the program
-  key = jax.random.PRNGKey(key_seed)
+  keys = start_keys(key_seed, record["seeds"])
   ret = np.stack([np.asarray(jax.device_get(over_conds(actors, jax.tree.map(lambda x: x[v],
-                                                                            params), key)))
+                                                                            params), keys)))
                   for v in range(len(values))])
   rows = []
   for v, value in enumerate(values):

@@ -5,6 +5,7 @@ progress_fn hook, TensorBoard series per (condition, seed), the ETA, and the pol
 evaluate_run through the checkpoint)."""
 from __future__ import annotations
 
+import functools
 import glob
 import json
 import os
@@ -18,6 +19,7 @@ import pytest
 
 from envdesign_jax import policy, run, stats
 from envdesign_jax.run import curves, progress, summary
+from envdesign_jax.td3 import run_episodes
 from tests.helpers.runs import POINT_MASS, RUN_CFG, RUN_KW
 
 N_EVALS = RUN_CFG.total_steps // RUN_CFG.eval_every + 1
@@ -162,6 +164,32 @@ def test_evaluate_through_the_export_equals_the_checkpoint(trained):
   pd.testing.assert_frame_equal(a, b)
   ep = run.evaluate_run(run_dir, n_episodes=3, env=POINT_MASS, per_episode=True)
   assert len(ep) == 2 * 2 * 3 and set(ep.columns) >= {"episode", "return", "length"}
+
+
+def test_each_seed_is_tested_from_starts_of_its_own(trained):
+  """evaluate_run's episodes of (condition, seed) are those of that one policy run alone by
+  run_episodes from key fold_in(PRNGKey(12345), seed): the seeds do not share one draw."""
+  run_dir, result, _, _ = trained
+  ep = run.evaluate_run(run_dir, n_episodes=3, env=POINT_MASS, per_episode=True)
+  _, prog = run.get_program(POINT_MASS, None, RUN_CFG)
+  with open(os.path.join(run_dir, "config.json")) as f:
+    record = json.load(f)
+  _, eval_params, _ = run.condition_params(POINT_MASS, RUN_CFG, record["eval_kwargs"],
+                                           record["conditions"])
+  firsts = []
+  for c, s in [(1, 1), (0, 1), (1, 0)]:
+    actor = jax.tree.map(lambda x, c=c, s=s: x[c, s], result.state.agent.actor)
+    key = jax.random.fold_in(jax.random.PRNGKey(12345), RUN_KW["seeds"][s])
+    ret, length = run_episodes(POINT_MASS, jax.tree.map(lambda x, c=c: x[c], eval_params),
+                               functools.partial(prog.td3.nets.actor, actor), key, 3,
+                               prog.td3.eval_max_steps)
+    mine = ep[(ep.condition == run.condition_label(record["conditions"][c]))
+              & (ep.seed == RUN_KW["seeds"][s])].sort_values("episode")
+    np.testing.assert_allclose(mine["return"], np.asarray(ret), rtol=1e-5, atol=1e-5)
+    np.testing.assert_array_equal(mine["length"], np.asarray(length))
+    firsts.append(POINT_MASS.reset_state(jax.tree.map(lambda x, c=c: x[c], eval_params),
+                                         jax.random.split(key, 3)[0]).obs)
+  assert not np.allclose(firsts[0], firsts[2])     # seeds 1 and 0 start elsewhere
 
 
 def test_a_stale_export_is_skipped_for_the_latest_checkpoint(trained, tmp_path, capsys):

@@ -178,8 +178,10 @@ def test_generalisation_cache_is_keyed_by_run_folder_and_keeps_other_robots(tmp_
 
   def gen(robot, folder):
     where[robot] = folder
-    rows, skipped = runner._generalisation(sec, runner._plan([sec], [robot], s), s)
-    assert skipped == []
+    rows, notes = runner._generalisation(sec, runner._plan([sec], [robot], s), s)
+    assert notes == [f"{robot}: each seed's policies are tested from 10 initial states of "
+                     "their own (key 12345 folded with the seed), the same for every condition "
+                     "and test value"]
     return rows
 
   n_hopper = 8 * 8 * 2                            # 8 trained kappas x 8 test kappas x 2 seeds
@@ -205,6 +207,54 @@ def test_generalisation_cache_is_keyed_by_run_folder_and_keeps_other_robots(tmp_
   assert skipped[0].startswith("hopper kappa=0, kappa=0.2,") and skipped[0].endswith(
     "(runs/hopper/copied): not tested, no checkpoints in it")
   assert set(pd.read_csv(tmp_path / "isd" / "generalisation.csv").folder) == {"budget1M", "w"}
+
+
+def test_rows_of_the_earlier_shared_draw_are_tested_again_or_kept_for_the_whole_robot(
+    tmp_path, monkeypatch):
+  """A cache written before rows named their draw (one key for every seed): a robot whose
+  folders all have checkpoints is tested again with per-seed starts; a robot with a folder
+  that cannot be (no checkpoints) keeps the earlier rows for every folder, so its comparisons
+  stay paired, and the README line says why."""
+  sec = SECTIONS["isd"]
+  s = Settings(config=TD3Config(), seeds=(0, 1), out=str(tmp_path), log=None)
+  folders = {"hopper": ["k0", "k_rest"], "walker2d": ["w0", "w_rest"]}
+  monkeypatch.setattr(runner, "locate", lambda job, out, config, seeds: types.SimpleNamespace(
+      path=str(tmp_path / "runs" / job.robot / folders[job.robot][job.traced != ()]),
+      finished=True))
+  for robot, names in folders.items():
+    for name in names:
+      os.makedirs(tmp_path / "runs" / robot / name / "checkpoints" / "1")
+  os.rmdir(tmp_path / "runs" / "hopper" / "k_rest" / "checkpoints" / "1")   # copied: empty
+  kappas = [0, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 1]
+  earlier = pd.DataFrame([{"robot": r, "folder": folders[r][k != 0], "condition": f"kappa={k:g}",
+                           "seed": seed, "test_value": t, "train_value": k, "test_return": -1.0}
+                          for r in folders for k in kappas for t in kappas for seed in s.seeds])
+  os.makedirs(tmp_path / "isd")
+  earlier.to_csv(tmp_path / "isd" / "generalisation.csv", index=False)
+  calls = []
+
+  def cross_test(folder, jobs, factor, values, n_episodes):
+    calls.append(os.path.basename(folder.path))
+    return pd.DataFrame([{"condition": condition_label(dict(j.traced)), "seed": seed,
+                          "test_value": v, "test_return": 5.0}
+                         for v in values for j in jobs for seed in s.seeds])
+  monkeypatch.setattr(runner.stages, "cross_test", cross_test)
+  for robot in folders:
+    rows, notes = runner._generalisation(sec, runner._plan([sec], [robot], s), s)
+    assert len(rows) == 8 * 8 * 2
+    if robot == "hopper":        # k0 could be tested again, but k_rest cannot: both kept
+      assert set(rows.test_return) == {-1.0} and set(rows.draw) == {runner.EARLIER_DRAW}
+      assert notes == ["hopper: the test starts are the earlier draw (key 12345 for every "
+                       "seed: the same 10 initial states for every policy), kept because "
+                       "runs/hopper/k_rest has no checkpoints to test again"]
+    else:
+      assert set(rows.test_return) == {5.0} and set(rows.draw) == {runner.stages.DRAW}
+  assert calls == ["w0", "w_rest"]
+  csv = pd.read_csv(tmp_path / "isd" / "generalisation.csv")
+  assert csv.groupby(["robot", "draw"]).size().to_dict() == {
+      ("hopper", runner.EARLIER_DRAW): 128, ("walker2d", runner.stages.DRAW): 128}
+  runner._generalisation(sec, runner._plan([sec], ["walker2d"], s), s)
+  assert calls == ["w0", "w_rest"]               # now cached under the new draw
 
 
 def test_readme_and_findings_name_the_commit_and_card_that_trained_the_runs(tmp_path):
