@@ -264,7 +264,7 @@ def _generalisation(sec: Section, entries, s: Settings) -> tuple[pd.DataFrame | 
       where = ", ".join(os.path.relpath(f.path, s.out) for f in stuck)
       skipped.append(f"{robot}: the test starts are the earlier draw ({EARLIER_DRAW}: the "
                      f"same {s.config.eval_episodes} initial states for every policy), kept "
-                     f"because {where} has no checkpoints to test again")
+                     f"because its policies cannot be tested again (no checkpoints in {where})")
     elif draws:
       skipped.append(f"{robot}: each seed's policies are tested from "
                      f"{s.config.eval_episodes} initial states of their own ({stages.DRAW}), "

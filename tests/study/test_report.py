@@ -245,8 +245,8 @@ def test_rows_of_the_earlier_shared_draw_are_tested_again_or_kept_for_the_whole_
     if robot == "hopper":        # k0 could be tested again, but k_rest cannot: both kept
       assert set(rows.test_return) == {-1.0} and set(rows.draw) == {runner.EARLIER_DRAW}
       assert notes == ["hopper: the test starts are the earlier draw (key 12345 for every "
-                       "seed: the same 10 initial states for every policy), kept because "
-                       "runs/hopper/k_rest has no checkpoints to test again"]
+                       "seed: the same 10 initial states for every policy), kept because its "
+                       "policies cannot be tested again (no checkpoints in runs/hopper/k_rest)"]
     else:
       assert set(rows.test_return) == {5.0} and set(rows.draw) == {runner.stages.DRAW}
   assert calls == ["w0", "w_rest"]
