@@ -93,6 +93,14 @@ def test_a_run_records_every_call_and_keeps_the_first(tmp_path, monkeypatch):
   assert [(x["platform"], x["kind"]) for x in rec["devices"]] == [
       (x.platform, x.device_kind) for x in jax.devices()]
   assert rec["git"] == run_info.git_state()
+  # timing.json beside it: the machine's CPU shares while the loop trained
+  share = json.load(open(os.path.join(d, "timing.json")))["machine_cpu_while_training"]
+  if run_info.cpu_times() is None:
+    assert share is None                                    # no /proc/stat on this machine
+  else:
+    assert set(share) == {"busy", "idle", "steal"}
+    assert all(0.0 <= v <= 1.0 for v in share.values())
+    assert sum(share.values()) == pytest.approx(1.0, abs=2e-4)
   # resumed: the first record kept as it was, the second appended
   rest = run.train_run(POINT_MASS, RUN_CFG, run_dir=d, **RUN_KW)
   assert rest.finished
@@ -198,15 +206,3 @@ def test_cpu_shares_split_the_machine_time_into_busy_idle_and_steal(tmp_path):
   assert run_info.cpu_times(str(tmp_path / "short")) is None
   (tmp_path / "other").write_text("intr 1 2 3 4 5 6 7 8 9\n")
   assert run_info.cpu_times(str(tmp_path / "other")) is None
-
-
-def test_timing_json_records_the_machine_cpu_shares_while_training(tmp_path):
-  d = str(tmp_path / "r")
-  run.train_run(POINT_MASS, RUN_CFG, run_dir=d, max_periods=1, **RUN_KW)
-  share = json.load(open(os.path.join(d, "timing.json")))["machine_cpu_while_training"]
-  if run_info.cpu_times() is None:
-    assert share is None                                    # no /proc/stat on this machine
-  else:
-    assert set(share) == {"busy", "idle", "steal"}
-    assert all(0.0 <= v <= 1.0 for v in share.values())
-    assert sum(share.values()) == pytest.approx(1.0, abs=2e-4)
