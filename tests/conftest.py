@@ -7,9 +7,9 @@ os.environ.setdefault("JAX_PLATFORMS", "cpu")
 # 8.1 s on 2 cores) for the same run time; the tests are dominated by compilation. Set only where
 # the installed XLA knows the flags (jaxlib 0.11.2, which pip takes on Python 3.12, aborts on an
 # unknown --xla_cpu_use_fusion_emitters): one probe in a subprocess, before jax is imported here.
-# --xla_llvm_disable_expensive_passes: LLVM's costly optimisation passes off; a tiny Hopper TD3
-# program compiled in 349 s instead of 655 s with bit-identical returns (one sample each, taken
-# one after the other under load; benchmarks/RESULTS.md, benchmarks/compile_flags.py).
+# --xla_llvm_disable_expensive_passes: LLVM's costly optimisation passes off; the tests' tiny
+# Hopper TD3 program compiles in 0.85x the time (medians 297 s vs 348 s, side by side on an idle
+# CPU) with bit-identical returns (benchmarks/RESULTS.md, benchmarks/compile_flags.py).
 _FAST_FLAGS = ("--xla_cpu_use_fusion_emitters=false --xla_cpu_parallel_codegen_split_count=1"
                " --xla_llvm_disable_expensive_passes=true")
 if "XLA_FLAGS" not in os.environ:
