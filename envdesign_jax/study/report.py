@@ -163,7 +163,7 @@ def _here() -> str:
   return ", ".join(f"{d.platform}:{d.device_kind}" for d in jax.devices())
 
 
-def _readme(sec, status, s, commands, stage_info, t_md, gen_md, prov, skipped=()) -> str:
+def _readme(sec, status, s, commands, stage_info, t_md, gen_md, prov, gen_notes=()) -> str:
   missing = [r for r in status if r["status"] != "finished"]
   trained = (["- commit that trained the runs: " + ", ".join(prov["commits"]),
               "- device(s) that trained them: " + ", ".join(prov["devices"]),
@@ -205,8 +205,8 @@ def _readme(sec, status, s, commands, stage_info, t_md, gen_md, prov, skipped=()
             "the curve = the trapezoid of the test return over env steps / the step span (the "
             f"mean return over training); mean over seeds and {LEVEL:.0%} percentile-bootstrap "
             "CI. Finished runs only.", "", t_md]
-  if gen_md or skipped:
-    lines += ["## Generalisation", ""] + [f"- {x}" for x in skipped] + ([""] if skipped else [])
+  if gen_md or gen_notes:
+    lines += ["## Generalisation", ""] + [f"- {x}" for x in gen_notes] + ([""] if gen_notes else [])
     lines += [gen_md] if gen_md else []
   lines += ["## Files", "", "curves.csv (every run, tidy), figure.png, table.md, table.csv, "
             "findings.json" + (", generalisation.csv, generalisation.md" if gen_md else "") +
@@ -216,10 +216,10 @@ def _readme(sec, status, s, commands, stage_info, t_md, gen_md, prov, skipped=()
 
 def write_section(sec, curves: pd.DataFrame, status: list[dict], s, command: str,
                   stage_info: dict | None = None, generalisation: pd.DataFrame | None = None,
-                  trained: bool = True, not_cross_tested=()):
+                  trained: bool = True, gen_notes=()):
   """Writes the section's outputs (module docstring); ``command``: this call's command line,
   ``trained``: whether it trained (a --report-only call keeps the earlier commands' record);
-  ``not_cross_tested``: lines on the cross-test (runner._generalisation: the draw of its test
+  ``gen_notes``: lines on the cross-test (runner._generalisation: the draw of its test
   starts, and every finished run folder it could not read)."""
   d = os.path.join(s.out, sec.name)
   os.makedirs(d, exist_ok=True)
@@ -252,7 +252,7 @@ def write_section(sec, curves: pd.DataFrame, status: list[dict], s, command: str
                            if r["status"] != "finished"]}, f, indent=2)
   with open(os.path.join(d, "README.md"), "w") as f:
     f.write(_readme(sec, status, s, commands, stage_info, t_md, gen_md, prov,
-                    list(not_cross_tested)))
+                    list(gen_notes)))
 
 
 def write_study(out: str):

@@ -216,7 +216,7 @@ def _generalisation(sec: Section, entries, s: Settings) -> tuple[pd.DataFrame | 
   old = pd.read_csv(path) if os.path.isfile(path) else pd.DataFrame()
   if len(old):
     old["draw"] = old["draw"].fillna(EARLIER_DRAW) if "draw" in old.columns else EARLIER_DRAW
-  frames, skipped = [], []
+  frames, notes = [], []
   robots = list(dict.fromkeys(e.robot for e in entries if e.section == sec.name))
   for robot in robots:
     mine = [e for e in entries if e.section == sec.name and e.robot == robot and e.job
@@ -233,25 +233,29 @@ def _generalisation(sec: Section, entries, s: Settings) -> tuple[pd.DataFrame | 
                           len(es) * len(values) * len(s.seeds), draw)
     # one draw per robot, so that its table's comparisons stay paired: when a folder tested
     # with the earlier draw can no longer be tested again (copied without its checkpoints),
-    # every folder of the robot keeps its earlier rows
+    # every folder of the robot keeps its earlier rows; a folder with no earlier rows is then
+    # tested with today's draw, and the note names it (its comparisons are not paired)
     stuck = [f for f, es in done.values() if cached(f, es, stages.DRAW) is None
              and cached(f, es, EARLIER_DRAW) is not None and not _testable(f)]
-    draws = set()
+    tested, unpaired = False, []
     for f, es in done.values():
       folder = os.path.basename(f.path)
       have = cached(f, es, EARLIER_DRAW) if stuck else None
+      if have is None and stuck:
+        unpaired.append(os.path.relpath(f.path, s.out))
       have = cached(f, es, stages.DRAW) if have is None else have
       if have is not None:
         frames.append(have)
-        draws.add(have.draw.iloc[0])
+        tested = True
         continue
       try:
         df = stages.cross_test(f, [e.job for e in es], factor, values, s.config.eval_episodes)
       except ValueError as e:         # e.g. a folder unpacked without its checkpoints
         s.log and s.log(f"[study] generalisation of {f.path} skipped: {e}")
-        skipped.append(f"{robot} {', '.join(x.cond.name for x in es)} "
-                       f"({os.path.relpath(f.path, s.out)}): not tested, "
-                       + str(e).replace(f.path, "the folder"))
+        notes.append(f"{robot} {', '.join(x.cond.name for x in es)} "
+                     f"({os.path.relpath(f.path, s.out)}): not tested, "
+                     + str(e).replace(f.path, "the folder"))
+        unpaired = [u for u in unpaired if u != os.path.relpath(f.path, s.out)]
         continue
       names = {condition_label(dict(e.job.traced)): e.cond.name for e in es}
       frames.append(df.assign(robot=robot, folder=folder, condition=df.condition.map(names),
@@ -259,22 +263,26 @@ def _generalisation(sec: Section, entries, s: Settings) -> tuple[pd.DataFrame | 
                                   {condition_label(dict(e.job.traced)):
                                    float(e.cond.options[factor]) for e in es}),
                               draw=stages.DRAW))
-      draws.add(stages.DRAW)
+      tested = True
     if stuck:
       where = ", ".join(os.path.relpath(f.path, s.out) for f in stuck)
-      skipped.append(f"{robot}: the test starts are the earlier draw ({EARLIER_DRAW}: the "
-                     f"same {s.config.eval_episodes} initial states for every policy), kept "
-                     f"because its policies cannot be tested again (no checkpoints in {where})")
-    elif draws:
-      skipped.append(f"{robot}: each seed's policies are tested from "
-                     f"{s.config.eval_episodes} initial states of their own ({stages.DRAW}), "
-                     "the same for every condition and test value")
+      notes.append(f"{robot}: the test starts are the earlier draw ({EARLIER_DRAW}: the "
+                   f"same {s.config.eval_episodes} initial states for every policy), kept "
+                   f"because its policies cannot be tested again (no checkpoints in {where})"
+                   + (f"; {', '.join(unpaired)} had no rows of that draw and "
+                      f"{'is' if len(unpaired) == 1 else 'are'} tested from starts of "
+                      f"{stages.DRAW}, so {'its' if len(unpaired) == 1 else 'their'} "
+                      "comparisons with the rest are not paired" if unpaired else ""))
+    elif tested:
+      notes.append(f"{robot}: each seed's policies are tested from "
+                   f"{s.config.eval_episodes} initial states of their own ({stages.DRAW}), "
+                   "the same for every condition and test value")
   if not frames:
-    return None, skipped
+    return None, notes
   out = pd.concat(frames, ignore_index=True)
   os.makedirs(os.path.dirname(path), exist_ok=True)
   _merge_rows(old, out, robots).to_csv(path, index=False)
-  return out, skipped
+  return out, notes
 
 
 def collect(sec_name: str, entries, s: Settings) -> tuple[pd.DataFrame, list[dict]]:
@@ -321,11 +329,11 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
     train_jobs(jobs(), s, skip=taken)
   out = {}
   for sec in sections:
-    gen, skipped = _generalisation(sec, everyone, s) if sec.generalisation else (None, [])
+    gen, notes = _generalisation(sec, everyone, s) if sec.generalisation else (None, [])
     curves, status = collect(sec.name, everyone, s)
     info = _read_json(_stage_file(s, sec.name))
     report.write_section(sec, curves, status, s, command, stage_info=info, generalisation=gen,
-                         trained=train, not_cross_tested=skipped)
+                         trained=train, gen_notes=notes)
     out[sec.name] = (curves, status)
   report.write_study(s.out)
   return out

@@ -89,12 +89,13 @@ KEY_SEED = 12345
 DRAW = f"key {KEY_SEED} folded with the seed"
 
 
-def cross_test(folder: Folder, jobs: list[Job], factor: str, values, n_episodes: int,
-               key_seed: int = KEY_SEED) -> pd.DataFrame:
+def cross_test(folder: Folder, jobs: list[Job], factor: str, values,
+               n_episodes: int) -> pd.DataFrame:
   """Every policy of ``jobs`` (all in ``folder``) tested on its test env with ``factor`` set to
   each of ``values``, in one program. Each seed's policies start from their own draw of
-  ``n_episodes`` initial states (start_keys), the same for every condition and test value, so
-  comparisons stay paired by seed and a cell's mean covers len(seeds) x n_episodes starts.
+  ``n_episodes`` initial states (start_keys of KEY_SEED: the draw DRAW names), the same for
+  every condition and test value, so comparisons stay paired by seed and a cell's mean covers
+  len(seeds) x n_episodes starts.
   Returns rows: condition (the run's label), seed, test_value, test_return (mean over
   n_episodes episodes)."""
   td3, agent, record = load_policies(folder.path)
@@ -114,7 +115,7 @@ def cross_test(folder: Folder, jobs: list[Job], factor: str, values, n_episodes:
   # one compiled program per call, run once per test value (the same keys for every value):
   # a third vmap over the values made XLA's CPU backend (jaxlib 0.10.2, fusion emitters on, as
   # outside the tests) crash with a segmentation fault while running the program
-  keys = start_keys(key_seed, record["seeds"])
+  keys = start_keys(KEY_SEED, record["seeds"])
   ret = np.stack([np.asarray(jax.device_get(over_conds(actors, jax.tree.map(lambda x: x[v],
                                                                             params), keys)))
                   for v in range(len(values))])

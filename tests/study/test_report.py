@@ -214,21 +214,26 @@ def test_rows_of_the_earlier_shared_draw_are_tested_again_or_kept_for_the_whole_
   """A cache written before rows named their draw (one key for every seed): a robot whose
   folders all have checkpoints is tested again with per-seed starts; a robot with a folder
   that cannot be (no checkpoints) keeps the earlier rows for every folder, so its comparisons
-  stay paired, and the README line says why."""
+  stay paired, and the README line says why; a folder of such a robot with no cached rows at
+  all is tested with the new draw, and the line names it as not paired."""
   sec = SECTIONS["isd"]
   s = Settings(config=TD3Config(), seeds=(0, 1), out=str(tmp_path), log=None)
-  folders = {"hopper": ["k0", "k_rest"], "walker2d": ["w0", "w_rest"]}
+  folders = {"hopper": ["k0", "k_rest"], "walker2d": ["w0", "w_rest"],
+             "halfcheetah": ["c0", "c1"]}
   monkeypatch.setattr(runner, "locate", lambda job, out, config, seeds: types.SimpleNamespace(
       path=str(tmp_path / "runs" / job.robot / folders[job.robot][job.traced != ()]),
       finished=True))
   for robot, names in folders.items():
     for name in names:
       os.makedirs(tmp_path / "runs" / robot / name / "checkpoints" / "1")
-  os.rmdir(tmp_path / "runs" / "hopper" / "k_rest" / "checkpoints" / "1")   # copied: empty
-  kappas = [0, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 1]
+  for robot, name in (("hopper", "k_rest"), ("halfcheetah", "c1")):      # copied: empty
+    os.rmdir(tmp_path / "runs" / robot / name / "checkpoints" / "1")
+  kappas = {"hopper": [0, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 1], "halfcheetah": [0, 1]}
+  kappas["walker2d"] = kappas["hopper"]
   earlier = pd.DataFrame([{"robot": r, "folder": folders[r][k != 0], "condition": f"kappa={k:g}",
                            "seed": seed, "test_value": t, "train_value": k, "test_return": -1.0}
-                          for r in folders for k in kappas for t in kappas for seed in s.seeds])
+                          for r in folders for k in kappas[r] for t in kappas[r]
+                          for seed in s.seeds if (r, k) != ("halfcheetah", 0)])
   os.makedirs(tmp_path / "isd")
   earlier.to_csv(tmp_path / "isd" / "generalisation.csv", index=False)
   calls = []
@@ -241,20 +246,31 @@ def test_rows_of_the_earlier_shared_draw_are_tested_again_or_kept_for_the_whole_
   monkeypatch.setattr(runner.stages, "cross_test", cross_test)
   for robot in folders:
     rows, notes = runner._generalisation(sec, runner._plan([sec], [robot], s), s)
-    assert len(rows) == 8 * 8 * 2
-    if robot == "hopper":        # k0 could be tested again, but k_rest cannot: both kept
+    assert len(rows) == len(kappas[robot]) ** 2 * 2
+    if robot == "halfcheetah":   # c1 is kept; c0 had no rows, so it is tested with the new draw
+      got = rows.groupby(["folder", "draw"]).test_return.unique().map(list).to_dict()
+      assert got == {("c0", runner.stages.DRAW): [5.0], ("c1", runner.EARLIER_DRAW): [-1.0]}
+      assert notes == ["halfcheetah: the test starts are the earlier draw (key 12345 for every "
+                       "seed: the same 10 initial states for every policy), kept because its "
+                       "policies cannot be tested again (no checkpoints in runs/halfcheetah/c1); "
+                       "runs/halfcheetah/c0 had no rows of that draw and is tested from starts "
+                       "of key 12345 folded with the seed, so its comparisons with the rest are "
+                       "not paired"]
+    elif robot == "hopper":        # k0 could be tested again, but k_rest cannot: both kept
       assert set(rows.test_return) == {-1.0} and set(rows.draw) == {runner.EARLIER_DRAW}
       assert notes == ["hopper: the test starts are the earlier draw (key 12345 for every "
                        "seed: the same 10 initial states for every policy), kept because its "
                        "policies cannot be tested again (no checkpoints in runs/hopper/k_rest)"]
     else:
       assert set(rows.test_return) == {5.0} and set(rows.draw) == {runner.stages.DRAW}
-  assert calls == ["w0", "w_rest"]
+  assert calls == ["w0", "w_rest", "c0"]
   csv = pd.read_csv(tmp_path / "isd" / "generalisation.csv")
   assert csv.groupby(["robot", "draw"]).size().to_dict() == {
-      ("hopper", runner.EARLIER_DRAW): 128, ("walker2d", runner.stages.DRAW): 128}
-  runner._generalisation(sec, runner._plan([sec], ["walker2d"], s), s)
-  assert calls == ["w0", "w_rest"]               # now cached under the new draw
+      ("hopper", runner.EARLIER_DRAW): 128, ("walker2d", runner.stages.DRAW): 128,
+      ("halfcheetah", runner.EARLIER_DRAW): 4, ("halfcheetah", runner.stages.DRAW): 4}
+  for robot in ("walker2d", "halfcheetah"):
+    runner._generalisation(sec, runner._plan([sec], [robot], s), s)
+  assert calls == ["w0", "w_rest", "c0"]         # now cached under the new draw
 
 
 def test_readme_and_findings_name_the_commit_and_card_that_trained_the_runs(tmp_path):
