@@ -10,7 +10,7 @@ import os
 
 import pandas as pd
 
-from envdesign_jax.run import condition_label
+from envdesign_jax.run import condition_label, run_info
 from envdesign_jax.run.files import write_json
 from envdesign_jax.run.representation import check_pinned
 from envdesign_jax.run.summary import diverged_seeds
@@ -179,16 +179,27 @@ EARLIER_DRAW = f"key {stages.KEY_SEED} for every seed"
 
 
 def _cached_rows(old: pd.DataFrame, robot: str, folder: str, conditions, want: int,
-                 draw: str = stages.DRAW):
+                 draw: str = stages.DRAW, trained: str = ""):
   """The cached generalisation rows of ``conditions`` of ``robot`` tested from run folder
   ``folder`` (a basename: it hashes the config, budget and seeds) with test starts of ``draw``,
   or None unless all ``want`` are there (a cache written before the folder column, or by
-  another budget, is redone)."""
+  another budget, is redone). ``trained``: the folder's training (_trained_id); rows of an
+  earlier training under the same name are redone, rows cached before they named theirs are
+  taken as this one's."""
   if not len(old) or "folder" not in old.columns:
     return None
   have = old[(old.robot == robot) & (old.folder == folder) & old.condition.isin(conditions)
              & (old.draw == draw)]
+  if "trained" in have.columns:
+    have = have[have.trained.fillna(trained).astype(str) == trained]
   return have if len(have) == want else None
+
+
+def _trained_id(path: str) -> str:
+  """Which training a run folder holds: when its first call started (run_info.json restarts
+  when a run is replaced, not when it resumes); "" without a record."""
+  records = run_info.read(path)
+  return str(records[0].get("started_utc", "")) if records else ""
 
 
 def _testable(folder) -> bool:
@@ -230,7 +241,7 @@ def _generalisation(sec: Section, entries, s: Settings) -> tuple[pd.DataFrame | 
 
     def cached(f, es, draw):
       return _cached_rows(old, robot, os.path.basename(f.path), [e.cond.name for e in es],
-                          len(es) * len(values) * len(s.seeds), draw)
+                          len(es) * len(values) * len(s.seeds), draw, _trained_id(f.path))
     # one draw per robot, so that its table's comparisons stay paired: when a folder tested
     # with the earlier draw can no longer be tested again (copied without its checkpoints),
     # every folder of the robot keeps its earlier rows; a folder with no earlier rows is then
@@ -262,7 +273,7 @@ def _generalisation(sec: Section, entries, s: Settings) -> tuple[pd.DataFrame | 
                               train_value=df.condition.map(
                                   {condition_label(dict(e.job.traced)):
                                    float(e.cond.options[factor]) for e in es}),
-                              draw=stages.DRAW))
+                              draw=stages.DRAW, trained=_trained_id(f.path)))
       tested = True
     if stuck:
       where = ", ".join(os.path.relpath(f.path, s.out) for f in stuck)

@@ -311,3 +311,47 @@ def test_readme_and_findings_name_the_commit_and_card_that_trained_the_runs(tmp_
   report.write_study(str(tmp_path))
   assert ("commit aaa111, bbb222 (dirty: uncommitted changes); on gpu:NVIDIA H100 80GB HBM3; "
           "`cmd`") in (tmp_path / "STUDY.md").read_text()
+
+
+def test_a_folder_trained_again_under_its_name_is_cross_tested_again(tmp_path, monkeypatch):
+  """Cached rows name the training they came from (run_info.json's first start): after the
+  folder is replaced by a new training of the same config (same name), its rows are redone;
+  rows cached before they named a training are taken as the folder's."""
+  sec = SECTIONS["isd"]
+  s = Settings(config=TD3Config(), seeds=(0, 1), out=str(tmp_path), log=None)
+  monkeypatch.setattr(runner, "locate", lambda job, out, config, seeds: types.SimpleNamespace(
+      path=str(tmp_path / "runs" / job.robot / ("c1" if job.traced else "c0")), finished=True))
+  for name in ("c0", "c1"):
+    os.makedirs(tmp_path / "runs" / "halfcheetah" / name / "checkpoints" / "1")
+  (tmp_path / "runs" / "halfcheetah" / "c0" / "run_info.json").write_text(
+      json.dumps([{"started_utc": "2026-12-18T14:47:32+00:00"}]))
+  calls, score = [], {"now": 1.0}
+
+  def cross_test(folder, jobs, factor, values, n_episodes):
+    calls.append(os.path.basename(folder.path))
+    return pd.DataFrame([{"condition": condition_label(dict(j.traced)), "seed": seed,
+                          "test_value": v, "test_return": score["now"]}
+                         for v in values for j in jobs for seed in s.seeds])
+  monkeypatch.setattr(runner.stages, "cross_test", cross_test)
+
+  def gen():
+    return runner._generalisation(sec, runner._plan([sec], ["halfcheetah"], s), s)[0]
+  gen()
+  assert calls == ["c0", "c1"]
+  csv = pd.read_csv(tmp_path / "isd" / "generalisation.csv")
+  assert dict(zip(csv.folder, csv.trained.fillna(""))) == {"c0": "2026-12-18T14:47:32+00:00",
+                                                          "c1": ""}
+  gen()
+  assert calls == ["c0", "c1"]                   # cached: the same trainings
+  (tmp_path / "runs" / "halfcheetah" / "c0" / "run_info.json").write_text(
+      json.dumps([{"started_utc": "2026-12-21T14:27:33+00:00"}, {"started_utc": "later"}]))
+  score["now"] = 2.0
+  rows = gen()
+  assert calls == ["c0", "c1", "c0"]             # c0 holds another training now
+  assert rows.groupby("folder").test_return.unique().map(list).to_dict() == {
+      "c0": [2.0], "c1": [1.0]}
+  # rows cached before the column existed stand for whatever the folder holds
+  csv = pd.read_csv(tmp_path / "isd" / "generalisation.csv").drop(columns="trained")
+  csv.to_csv(tmp_path / "isd" / "generalisation.csv", index=False)
+  gen()
+  assert calls == ["c0", "c1", "c0"]
