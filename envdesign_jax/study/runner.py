@@ -237,24 +237,25 @@ def _generalisation(sec: Section, entries, s: Settings) -> tuple[pd.DataFrame | 
     for e in mine:
       f = locate(e.job, s.out, s.config, s.seeds)
       if f is not None and f.finished:
-        done.setdefault(f.path, (f, []))[1].append(e)
+        done.setdefault(f.path, (f, [], _trained_id(f.path)))[1].append(e)
 
-    def cached(f, es, draw):
+    def cached(f, es, trained, draw):
       return _cached_rows(old, robot, os.path.basename(f.path), [e.cond.name for e in es],
-                          len(es) * len(values) * len(s.seeds), draw, _trained_id(f.path))
+                          len(es) * len(values) * len(s.seeds), draw, trained)
     # one draw per robot, so that its table's comparisons stay paired: when a folder tested
     # with the earlier draw can no longer be tested again (copied without its checkpoints),
     # every folder of the robot keeps its earlier rows; a folder with no earlier rows is then
     # tested with today's draw, and the note names it (its comparisons are not paired)
-    stuck = [f for f, es in done.values() if cached(f, es, stages.DRAW) is None
-             and cached(f, es, EARLIER_DRAW) is not None and not _testable(f)]
+    stuck = [f for f, es, t in done.values() if cached(f, es, t, stages.DRAW) is None
+             and cached(f, es, t, EARLIER_DRAW) is not None and not _testable(f)]
     tested, unpaired = False, []
-    for f, es in done.values():
+    for f, es, trained in done.values():
       folder = os.path.basename(f.path)
-      have = cached(f, es, EARLIER_DRAW) if stuck else None
-      if have is None and stuck:
-        unpaired.append(os.path.relpath(f.path, s.out))
-      have = cached(f, es, stages.DRAW) if have is None else have
+      have = cached(f, es, trained, EARLIER_DRAW) if stuck else None
+      if have is None:
+        have = cached(f, es, trained, stages.DRAW)
+        if have is not None and stuck:
+          unpaired.append(os.path.relpath(f.path, s.out))
       if have is not None:
         frames.append(have)
         tested = True
@@ -266,15 +267,16 @@ def _generalisation(sec: Section, entries, s: Settings) -> tuple[pd.DataFrame | 
         notes.append(f"{robot} {', '.join(x.cond.name for x in es)} "
                      f"({os.path.relpath(f.path, s.out)}): not tested, "
                      + str(e).replace(f.path, "the folder"))
-        unpaired = [u for u in unpaired if u != os.path.relpath(f.path, s.out)]
         continue
       names = {condition_label(dict(e.job.traced)): e.cond.name for e in es}
       frames.append(df.assign(robot=robot, folder=folder, condition=df.condition.map(names),
                               train_value=df.condition.map(
                                   {condition_label(dict(e.job.traced)):
                                    float(e.cond.options[factor]) for e in es}),
-                              draw=stages.DRAW, trained=_trained_id(f.path)))
+                              draw=stages.DRAW, trained=trained))
       tested = True
+      if stuck:
+        unpaired.append(os.path.relpath(f.path, s.out))
     if stuck:
       where = ", ".join(os.path.relpath(f.path, s.out) for f in stuck)
       notes.append(f"{robot}: the test starts are the earlier draw ({EARLIER_DRAW}: the "
