@@ -269,10 +269,11 @@ def write_study(out: str):
       continue
     with open(path) as f:
       fj = json.load(f)
+    commands = fj.get("commands") or [fj["command"]]     # every command that trained, in order
     parts += [f"## {fj['title']} (`{name}`)", "",
               f"{len(fj['seeds'])} seeds x {fj['budget']} env steps; commit {fj['commit']}; "
               + (f"on {', '.join(fj['devices'])}; " if fj.get("devices") else "")
-              + f"`{fj['command']}`", ""]
+              + ", then ".join(f"`{c}`" for c in commands), ""]
     parts += [f"- {line}" for line in fj["lines"]] or ["- no finished comparison yet"]
     parts += [f"- missing: {m}" for m in fj["missing"]]
     parts.append("")

@@ -77,11 +77,14 @@ def test_study_md_is_made_of_the_sections_findings(tmp_path):
   (tmp_path / "isd").mkdir()
   (tmp_path / "isd" / "findings.json").write_text(json.dumps({
       "title": "Initial-state distribution", "seeds": [0, 1, 2], "budget": 400, "commit": "abc",
-      "command": "cmd", "lines": [report.finding_line(f) for f in fs],
+      "command": "cmd hopper", "commands": ["cmd walker2d", "cmd hopper"],
+      "lines": [report.finding_line(f) for f in fs],
       "missing": ["walker2d kappa=1: not started"]}))
   report.write_study(str(tmp_path))
   text = (tmp_path / "STUDY.md").read_text()
   assert "## Initial-state distribution (`isd`)" in text and "3 seeds x 400 env steps" in text
+  # every process that trained the section is named, not only the last one
+  assert "commit abc; `cmd walker2d`, then `cmd hopper`" in text
   assert "- hopper: **up** vs base: ends higher (+10.0, 95% CI +10.0 to +10.0)" in text
   assert "- missing: walker2d kappa=1: not started" in text
 
