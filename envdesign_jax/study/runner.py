@@ -339,14 +339,17 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
   _resolve(everyone, sections, s)
   if train:   # only the jobs the stages have just made possible: no group the first pass took
     # up (stopped at the deadline, diverged, ...) is taken up again past --max-minutes
-    train_jobs(jobs(), s, skip=taken)
+    taken = {**taken, **train_jobs(jobs(), s, skip=taken)}
+  # the command is recorded as one that trained the section only where it trained a program
+  # (a rerun that finds everything finished, or has no time to start, trained nothing)
+  trained = any(v != "not started" for v in taken.values())
   out = {}
   for sec in sections:
     gen, notes = _generalisation(sec, everyone, s) if sec.generalisation else (None, [])
     curves, status = collect(sec.name, everyone, s)
     info = _read_json(_stage_file(s, sec.name))
     report.write_section(sec, curves, status, s, command, stage_info=info, generalisation=gen,
-                         trained=train, gen_notes=notes)
+                         trained=trained, gen_notes=notes)
     out[sec.name] = (curves, status)
   report.write_study(s.out)
   return out

@@ -17,6 +17,7 @@
 #   RESTART=1   start a new PLAN on a machine where one has run (same work folder: what
 #               finished is kept, only what is missing trains)
 #   NO_SETUP=1  skip the device set-up (a CPU check: W=/tmp/..., OUT=/tmp/..., PY=python)
+#   SEED_FROM   the folder a new work folder starts from (default results; empty: nothing)
 #
 # Processes share nothing: each robot's sections are in ONE process, so a run that several
 # sections ask for (every baseline) is trained once and conditions with one static config are
@@ -28,8 +29,20 @@ export SEEDS=${SEEDS:-5} BUDGET=${BUDGET:-300000} MAX_MIN=${MAX_MIN:-20} SEG=${S
 S=$W/study; mkdir -p $S $W/logs
 if [ -n "$RESTART" ] && [ -f $W/study.done ]; then rm -f $W/study.started $W/study.done; fi
 if [ ! -f $W/study.started ]; then
+  # Start from the committed results (SEED_FROM, default results/, which the device's copy of the
+  # working tree holds): their finished runs are found finished and not trained again, their
+  # cross-test rows are reused, and every section's outputs are written over the robots run
+  # before too, so that collect_study.sh brings back a superset of results/, not a part of it.
+  # SEED_FROM= (empty) starts from nothing.
+  SEED_FROM=${SEED_FROM-results}
+  if [ -n "$SEED_FROM" ] && [ -d "$SEED_FROM/runs" ] && [ -z "$(ls -A $S)" ]; then
+    for d in "$SEED_FROM"/*/; do [ -f "$d/findings.json" ] && cp -r "$d" $S/; done
+    mkdir -p $S/runs
+    for d in "$SEED_FROM"/runs/*/; do [ "$(basename "$d")" = logs ] || cp -r "$d" $S/runs/; done
+    echo "seeded $S from $SEED_FROM: $(ls $S | paste -sd' ')" >> $W/logs/study_launch.log
+  fi
   date -u > $W/study.started
-  (setsid nohup bash experiments/gpu/study_launch.sh "$S" > $W/logs/study_launch.log 2>&1 < /dev/null &)
+  (setsid nohup bash experiments/gpu/study_launch.sh "$S" >> $W/logs/study_launch.log 2>&1 < /dev/null &)
 fi
 t0=$(date +%s)
 while [ ! -f $W/study.done ] && [ $(( $(date +%s) - t0 )) -lt ${1:-540} ]; do sleep 5; done

@@ -78,12 +78,13 @@ def test_rerunning_trains_nothing(termination, monkeypatch):
   run_sections([SECTIONS["termination"]], ["hopper"], _settings(termination), "cmd again")
   assert (timing.stat().st_mtime, (termination / "termination" / "curves.csv").read_text()) \
       == before
-  # a --report-only call rewrites the outputs and keeps the commands that trained
+  # the rerun trained nothing, and a --report-only call neither: both rewrite the outputs and
+  # keep the command that trained
   run_sections([SECTIONS["termination"]], ["hopper"], _settings(termination), "cmd report",
                train=False)
   readme = (termination / "termination" / "README.md").read_text()
-  assert "- command: `cmd again`" in readme and "- earlier command: `cmd termination`" in readme
-  assert "cmd report" not in readme
+  assert "- command: `cmd termination`" in readme and "earlier command" not in readme
+  assert "cmd again" not in readme and "cmd report" not in readme
 
 
 def test_a_call_for_another_robot_keeps_the_robots_with_results(termination, tmp_path,
