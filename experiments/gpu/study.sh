@@ -33,13 +33,13 @@ if [ ! -f $W/study.started ]; then
   # working tree holds): their finished runs are found finished and not trained again, their
   # cross-test rows are reused, and every section's outputs are written over the robots run
   # before too, so that collect_study.sh brings back a superset of results/, not a part of it.
+  # Sections of other SEEDS or BUDGET are left out, and so are the runs of a robot whose PLAN
+  # item names representation (its stages need the baseline's checkpoints): seed_study.py.
   # SEED_FROM= (empty) starts from nothing.
   SEED_FROM=${SEED_FROM-results}
   if [ -n "$SEED_FROM" ] && [ -d "$SEED_FROM/runs" ] && [ -z "$(ls -A $S)" ]; then
-    for d in "$SEED_FROM"/*/; do [ -f "$d/findings.json" ] && cp -r "$d" $S/; done
-    mkdir -p $S/runs
-    for d in "$SEED_FROM"/runs/*/; do [ "$(basename "$d")" = logs ] || cp -r "$d" $S/runs/; done
-    echo "seeded $S from $SEED_FROM: $(ls $S | paste -sd' ')" >> $W/logs/study_launch.log
+    python3 experiments/gpu/seed_study.py "$SEED_FROM" $S "$SEEDS" "$BUDGET" "$PLAN" \
+      >> $W/logs/study_launch.log 2>&1 || echo "seeding from $SEED_FROM failed" >> $W/logs/study_launch.log
   fi
   date -u > $W/study.started
   (setsid nohup bash experiments/gpu/study_launch.sh "$S" >> $W/logs/study_launch.log 2>&1 < /dev/null &)

@@ -1,0 +1,51 @@
+"""Seeds a new GPU work folder from the committed results (experiments/gpu/study.sh):
+  python3 experiments/gpu/seed_study.py SRC DEST SEEDS BUDGET "PLAN"
+copies SRC's sections whose findings.json was written for seeds 0..SEEDS-1 x BUDGET env steps
+(a section of other settings would mix its rows and commands into this plan's report) and
+SRC/runs/<robot>/ of every robot whose PLAN item names no section with a stage that needs the
+trained baseline's policies (representation, or all): the committed runs keep no checkpoints,
+so such a robot starts from nothing and its baseline trains again. Prints what it left out.
+Standard library only (the device's python3 runs it before any set-up)."""
+import json
+import os
+import shutil
+import sys
+
+STAGED = {"representation", "all"}     # sections whose stage 2 reads the baseline's checkpoints
+
+
+def main(src: str, dest: str, seeds: str, budget: str, plan: str) -> None:
+  want = (list(range(int(seeds))), int(budget))
+  fresh = sorted({item.split("=", 1)[0] for item in plan.split()
+                  if STAGED & set(item.split("=", 1)[-1].split(","))})
+  os.makedirs(os.path.join(dest, "runs"), exist_ok=True)
+  kept = []
+  for name in sorted(os.listdir(src)):
+    path = os.path.join(src, name, "findings.json")
+    if not os.path.isfile(path):
+      continue
+    with open(path) as f:
+      fj = json.load(f)
+    if (fj["seeds"], fj["budget"]) != want:
+      print(f"not seeded: {name}/ (seeds {fj['seeds']} x {fj['budget']} env steps; this plan "
+            f"seeds {want[0]} x {want[1]})")
+      continue
+    shutil.copytree(os.path.join(src, name), os.path.join(dest, name))
+    kept.append(f"{name}/")
+  runs = os.path.join(src, "runs")
+  for robot in sorted(os.listdir(runs)):
+    if robot == "logs" or not os.path.isdir(os.path.join(runs, robot)):
+      continue
+    if robot in fresh:
+      print(f"not seeded: runs/{robot}/ (its PLAN item names a section whose stage needs the "
+            "baseline's checkpoints, which results/ does not keep: it trains again)")
+      continue
+    shutil.copytree(os.path.join(runs, robot), os.path.join(dest, "runs", robot))
+    kept.append(f"runs/{robot}/")
+  print(f"seeded {dest} from {src}: {' '.join(kept) or 'nothing'}")
+
+
+if __name__ == "__main__":
+  if len(sys.argv) != 6:
+    sys.exit(__doc__)
+  main(*sys.argv[1:])
