@@ -332,24 +332,24 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
 
   def jobs():
     return [e.job for e in entries if e.job is not None and (only is None or e.cond.name in only)]
-  taken = {}
+  taken, trained = {}, set()
   if train:
-    taken = train_jobs(jobs(), s)
+    taken = train_jobs(jobs(), s, trained=trained)
   everyone = _report_entries(sections, robots, entries, s)
   _resolve(everyone, sections, s)
   if train:   # only the jobs the stages have just made possible: no group the first pass took
     # up (stopped at the deadline, diverged, ...) is taken up again past --max-minutes
-    taken = {**taken, **train_jobs(jobs(), s, skip=taken)}
-  # the command is recorded as one that trained the section only where it trained a program
-  # (a rerun that finds everything finished, or has no time to start, trained nothing)
-  trained = any(v != "not started" for v in taken.values())
+    train_jobs(jobs(), s, skip=taken, trained=trained)
   out = {}
   for sec in sections:
     gen, notes = _generalisation(sec, everyone, s) if sec.generalisation else (None, [])
     curves, status = collect(sec.name, everyone, s)
     info = _read_json(_stage_file(s, sec.name))
+    # the command is recorded as one that trained the section only where it trained one of the
+    # section's programs (a rerun that finds them finished, or has no time to start, did not)
+    mine = any(e.job in trained for e in everyone if e.section == sec.name)
     report.write_section(sec, curves, status, s, command, stage_info=info, generalisation=gen,
-                         trained=trained, gen_notes=notes)
+                         trained=mine, gen_notes=notes)
     out[sec.name] = (curves, status)
   report.write_study(s.out)
   return out

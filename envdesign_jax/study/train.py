@@ -45,11 +45,12 @@ def _folder_for(group: list[Job], s: Settings) -> str:
   return os.path.join(s.out, "runs", group[0].robot, folder_name(group, s.config, s.seeds))
 
 
-def train_jobs(jobs: list[Job], s: Settings, skip=()) -> dict:
+def train_jobs(jobs: list[Job], s: Settings, skip=(), trained: set | None = None) -> dict:
   """Trains the jobs no finished folder holds, one program per group; returns
   {folder path: "finished" | "stopped" | "not started" | "diverged: ..."} for the groups
   this call took up. Groups whose folder is in ``skip`` (every group an earlier pass of the
-  same call took up, whatever its status) are left alone."""
+  same call took up, whatever its status) are left alone. ``trained``, if given, gets the
+  jobs of every group that trained (any status but "not started")."""
   log = s.log or (lambda *_: None)
   todo = [j for j in dict.fromkeys(jobs)
           if not ((f := locate(j, s.out, s.config, s.seeds)) and f.finished)]
@@ -81,4 +82,6 @@ def train_jobs(jobs: list[Job], s: Settings, skip=()) -> dict:
     except TrainingDiverged as e:
       log(f"[study] {path}: {e}")
       status[path] = f"diverged: {e}"
+    if trained is not None:
+      trained.update(group)
   return status

@@ -115,6 +115,25 @@ def test_a_call_for_another_robot_keeps_the_robots_with_results(termination, tmp
                            "walker2d infinite bootstrap: not started"]
 
 
+def test_only_the_sections_a_call_trained_record_its_command(termination, tmp_path, monkeypatch):
+  """termination + survival_bonus on a folder where termination finished: only survival_bonus's
+  programs train, so only its README names this call's command."""
+  out = tmp_path / "study"
+  shutil.copytree(termination, out)
+  calls = []
+
+  def stopped(robot, config, seeds, path, **kw):
+    calls.append(path)
+    return types.SimpleNamespace(finished=False)
+  monkeypatch.setattr(study_train, "train_run", stopped)
+  run_sections([SECTIONS["termination"], SECTIONS["survival_bonus"]], ["hopper"], _settings(out),
+               "cmd both")
+  assert calls                                   # survival_bonus's programs were taken up
+  term = (out / "termination" / "README.md").read_text()
+  assert "- command: `cmd termination`" in term and "cmd both" not in term
+  assert "- command: `cmd both`" in (out / "survival_bonus" / "README.md").read_text()
+
+
 def test_a_cut_off_section_lists_what_is_missing(tmp_path, monkeypatch):
   """No time left: nothing starts; the README and STUDY.md say what is missing."""
   monkeypatch.setattr(study_train, "train_run", lambda *a, **k: pytest.fail("trained"))
