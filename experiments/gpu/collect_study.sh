@@ -2,10 +2,10 @@
 # Unpacks what a device call of experiments/gpu/study.sh brought back (its study.tgz) into the
 # results folder (default results/): the section folders (<section>/: curves, figure, table,
 # findings, README), STUDY.md, and runs/<robot>/<folder>/ (curves, episodes, config, timing,
-# run_info; no checkpoints, no policy exports), the device's logs under
-# runs/logs/<the study's last (re)start, UTC>/ (a RESTART=1 call's logs hold the earlier calls'). The folders keep the names the study gave them, so
-# `python -m envdesign_jax.study SECTION --out results ...` with the same seeds and budget finds
-# these runs finished and trains only what is missing.
+# run_info; no checkpoints, no policy exports), the device's logs under runs/logs/<the study's
+# last (re)start, UTC>/ (a RESTART=1 call's logs hold the earlier calls' too). The folders keep
+# the names the study gave them, so `python -m envdesign_jax.study SECTION --out results ...`
+# with the same seeds and budget finds these runs finished and trains only what is missing.
 #   bash experiments/gpu/collect_study.sh /work/.device/.../study.tgz [results]
 # It unpacks nothing (and says why) where that would replace a section of the results folder by
 # one of other seeds or another budget, by one that covers fewer robots (study.sh starts the
