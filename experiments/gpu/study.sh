@@ -39,7 +39,8 @@ if [ ! -f $W/study.started ]; then
   SEED_FROM=${SEED_FROM-results}
   if [ -n "$SEED_FROM" ] && [ -d "$SEED_FROM/runs" ] && [ -z "$(ls -A $S)" ]; then
     python3 experiments/gpu/seed_study.py "$SEED_FROM" $S "$SEEDS" "$BUDGET" "$PLAN" \
-      >> $W/logs/study_launch.log 2>&1 || echo "seeding from $SEED_FROM failed" >> $W/logs/study_launch.log
+      >> $W/logs/study_launch.log 2>&1 \
+      || echo "seeding from $SEED_FROM failed" >> $W/logs/study_launch.log
   fi
   date -u > $W/study.started
   (setsid nohup bash experiments/gpu/study_launch.sh "$S" >> $W/logs/study_launch.log 2>&1 < /dev/null &)
