@@ -149,6 +149,13 @@ def figure(curves: pd.DataFrame, path: str, title: str):
   fig.savefig(path, dpi=110)
 
 
+# a section none of whose own programs has trained yet (its finished runs are another section's,
+# the shared reference): no command of its own to name (a --report-only call is not one)
+NO_COMMAND = ("none yet: no call has trained a condition of this section; its finished runs "
+              "were trained for other sections (each run folder's run_info.json names the "
+              "command)")
+
+
 def _commands(d: str, command: str, trained: bool) -> list[str]:
   """The commands that trained this section's runs so far (findings.json keeps them), this one
   added when it trained; a --report-only call adds nothing."""
@@ -173,6 +180,7 @@ def _readme(sec, status, s, commands, stage_info, t_md, gen_md, prov, gen_notes=
   lines = [f"# {sec.title} (`{sec.name}`)", "", sec.about + ".", "",
            *[f"- command: `{c}`" for c in commands[-1:]],
            *[f"- earlier command: `{c}`" for c in commands[:-1]],
+           *([] if commands else [f"- command: {NO_COMMAND}"]),
            *trained,
            f"- seeds: {list(s.seeds)} (the same in every condition)",
            f"- budget: {s.config.total_steps} env steps per run; TD3 settings "
@@ -237,13 +245,14 @@ def write_section(sec, curves: pd.DataFrame, status: list[dict], s, command: str
     with open(os.path.join(d, "generalisation.md"), "w") as f:
       f.write(gen_md)
   fs = findings(curves, sec.reference, sec.name)
-  commands = _commands(d, command, trained) or [command]
+  commands = _commands(d, command, trained)
   prov = provenance(s.out, status)
   with open(os.path.join(d, "findings.json"), "w") as f:
     json.dump({"section": sec.name, "title": sec.title, "budget": s.config.total_steps,
                "seeds": list(s.seeds),
                "commit": ", ".join(prov["commits"]) if prov else commit(),
-               "devices": prov.get("devices", []), "command": commands[-1],
+               "devices": prov.get("devices", []),
+               "command": commands[-1] if commands else None,
                "commands": commands,
                "findings": fs, "lines": [finding_line(x) for x in fs] +
                ([f"{x} (generalisation)" for x in generalisation_lines(generalisation, cross)]
@@ -269,11 +278,12 @@ def write_study(out: str):
       continue
     with open(path) as f:
       fj = json.load(f)
-    commands = fj.get("commands") or [fj["command"]]     # every command that trained, in order
+    # every command that trained, in order (findings.json from before "commands": its one)
+    commands = fj.get("commands", [fj["command"]] if fj.get("command") else [])
     parts += [f"## {fj['title']} (`{name}`)", "",
               f"{len(fj['seeds'])} seeds x {fj['budget']} env steps; commit {fj['commit']}; "
               + (f"on {', '.join(fj['devices'])}; " if fj.get("devices") else "")
-              + ", then ".join(f"`{c}`" for c in commands), ""]
+              + (", then ".join(f"`{c}`" for c in commands) or f"command: {NO_COMMAND}"), ""]
     parts += [f"- {line}" for line in fj["lines"]] or ["- no finished comparison yet"]
     parts += [f"- missing: {m}" for m in fj["missing"]]
     parts.append("")

@@ -134,6 +134,26 @@ def test_only_the_sections_a_call_trained_record_its_command(termination, tmp_pa
   assert "- command: `cmd both`" in (out / "survival_bonus" / "README.md").read_text()
 
 
+def test_a_section_no_call_trained_names_no_command(termination, tmp_path):
+  """control_frequency reported (--report-only) on a folder where only its reference (AR=1, the
+  termination section's default run) finished: the README, findings.json and STUDY.md say that
+  no command trained it, instead of naming the report call or another section's command."""
+  out = tmp_path / "study"
+  shutil.copytree(termination, out)
+  run_sections([SECTIONS["control_frequency"]], ["hopper"], _settings(out), "cmd report",
+               train=False)
+  readme = (out / "control_frequency" / "README.md").read_text()
+  assert "| hopper | AR=1 | finished |" in readme and "| hopper | AR=2 | not started |" in readme
+  assert "- command: none yet" in readme
+  assert "cmd report" not in readme and "cmd termination" not in readme
+  fj = json.load(open(out / "control_frequency" / "findings.json"))
+  assert fj["commands"] == [] and fj["command"] is None
+  study = (out / "STUDY.md").read_text()
+  part = study.split("(`control_frequency`)")[1].split("## ")[0]
+  assert "command: none yet" in part and "cmd report" not in part
+  assert "`cmd termination`" in study.split("(`termination`)")[1]
+
+
 def test_a_cut_off_section_lists_what_is_missing(tmp_path, monkeypatch):
   """No time left: nothing starts; the README and STUDY.md say what is missing."""
   monkeypatch.setattr(study_train, "train_run", lambda *a, **k: pytest.fail("trained"))
