@@ -72,7 +72,9 @@ def estimate_period(signal, dt: float) -> float:
   Method: remove the mean, take the autocorrelation, and return the lag of the highest point of
   its first positive lobe after the first zero crossing (the first full repeat of the gait),
   refined to sub-sample precision by a parabola through that peak and its neighbours. Raises
-  if no repeat is found.
+  if no repeat is found, or if the only one lies past half the trace: a period needs two full
+  cycles in the trace, and the autocorrelation at a lag near the trace's length rests on a
+  handful of samples (a drifting angle then reads as a "period" as long as the episode).
   """
   x = np.asarray(signal, np.float64)
   x = x - x.mean()
@@ -87,10 +89,13 @@ def estimate_period(signal, dt: float) -> float:
   above = np.flatnonzero(ac[start:] >= 0)
   if above.size == 0:
     raise ValueError("estimate_period: the autocorrelation never rises again (no repeat)")
-  up = start + above[0]
+  up, half = start + above[0], n // 2
   down = np.flatnonzero(ac[up:] < 0)
   stop = up + (down[0] if down.size else len(ac) - up)
-  k = up + int(np.argmax(ac[up:stop]))
+  k = up + int(np.argmax(ac[up:min(stop, half + 1)])) if up <= half else None
+  if k is None or (k == half and stop > half + 1):
+    raise ValueError(f"estimate_period: no repeat within half the trace ({half} of {n} "
+                     "samples): fewer than two cycles, no period")
   if 0 < k < n - 1:
     a, b, c = ac[k - 1], ac[k], ac[k + 1]
     den = a - 2 * b + c

@@ -41,8 +41,9 @@ def gait_period(job: Job, folder: Folder, seed: int, max_steps: int = 1000) -> d
   """The gait period T (seconds) of ``job``'s policy of ``seed`` in ``folder``: one deterministic
   episode on its test env, each actuated joint's angle (the observation's normalised position,
   obs[8 + 2 k]) traced until the episode ends, observation.estimate_period of each, T the median
-  of the joints whose trace repeats. Returns {"period", "per_joint", "steps", "seed"} and, when
-  no joint repeats (a policy that falls at once), "period": None and "reason"."""
+  of the joints whose trace repeats within its first half (two cycles at least).
+  Returns {"period", "per_joint", "steps", "seed"} and, when no joint repeats (a policy that
+  falls at once, or one whose joints only drift), "period": None and "reason"."""
   td3, agent, record = load_policies(folder.path)
   i, j = folder.condition_index(job), list(record["seeds"]).index(seed)
   _, eval_params, _ = condition_params(td3.env, td3.config, record["eval_kwargs"],
