@@ -9,7 +9,8 @@ trained once, and conditions sharing a static config are one program. Writes <ou
 folders) and <out>/STUDY.md; with --robots, a section's outputs cover those robots and every
 other robot that has a run of the section in <out>. Rerunning trains only what is missing;
 --conditions trains only the named conditions (the outputs still cover every condition and say
-which are missing), so a section can be trained in parts that each fit the time at hand.
+which are missing), so a section can be trained in parts that each fit the time at hand;
+--plan prints the programs a call would train (and what is finished) and trains nothing.
 """
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ import sys
 import time
 
 from envdesign_jax.robots import ROBOTS
+from envdesign_jax.study.plan import describe
 from envdesign_jax.study.runner import check_conditions, run_sections
 from envdesign_jax.study.sections import SECTIONS, get_sections
 from envdesign_jax.study.train import Settings
@@ -62,6 +64,9 @@ def build_parser() -> argparse.ArgumentParser:
   p.add_argument("--conditions", default=None,
                  help="train only these conditions (names as --list gives them, comma separated)")
   p.add_argument("--report-only", action="store_true", help="rewrite the outputs, train nothing")
+  p.add_argument("--plan", action="store_true",
+                 help="print the programs this call would train (what is missing under --out) "
+                      "and what is finished; train and write nothing")
   return p
 
 
@@ -103,6 +108,9 @@ def main(argv=None) -> int:
     check_conditions(sections, robots, s.config.total_steps, only)
   except ValueError as e:
     p.error(str(e))
+  if args.plan:
+    print(describe(sections, robots, s, only=only))
+    return 0
   command = "python -m envdesign_jax.study " + " ".join(
       shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))
   run_sections(sections, robots, s, command, train=not args.report_only, only=only)

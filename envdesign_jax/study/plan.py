@@ -1,0 +1,107 @@
+"""``--plan``: what a study call would train, as programs, before it trains anything.
+
+A study call's cost is counted in programs (one per static config: runner, jobs.group_jobs),
+not in runs: on a GPU the training step is launch-bound, so a program of 5 runs takes about as
+long as one of 15 (experiments/gpu/README.md). describe() lists, robot by robot, the programs
+that are missing under ``--out`` (not started, or cut off and how far they got), the conditions
+already finished there, and the stage-2 programs that wait on a trained baseline (the phase
+condition's gait period, the pre-trained representation's actor): the same grouping that
+training uses, with those placeholders standing in, so nothing is rolled out or read but the
+run folders' config.json and curves.csv.
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+
+from envdesign_jax.study.jobs import Job, group_jobs, locate, make_job
+from envdesign_jax.study.runner import _plan, check_conditions
+from envdesign_jax.study.sections import BASELINE, PERIOD
+from envdesign_jax.study.train import Settings
+
+# stand-ins for what stage 1 gives: only the grouping is asked of the jobs they make
+_PERIOD_STANDIN = 1.0
+_BASELINE_STANDIN = "<the trained baseline's actor>"
+
+
+def _standin_job(e, s: Settings) -> Job:
+  opts = {k: (_PERIOD_STANDIN if v == PERIOD else v) for k, v in e.cond.options.items()}
+  rep = _BASELINE_STANDIN if e.cond.representation == BASELINE else e.cond.representation
+  return make_job(e.robot, dataclasses.replace(e.cond, options=opts, representation=rep),
+                  s.config)
+
+
+def _agent_steps(job: Job, s: Settings) -> int:
+  repeat = int(dict(job.static_env).get("action_repeat", 1))
+  return job.config(s.config).total_steps // repeat
+
+
+def _baseline_state(mine, sections, group, name_of, s: Settings) -> str:
+  """Whether this call can train a stage-2 program: its section's baseline finished with its
+  checkpoints (networks are read from them), finished without (results/ keeps none), or not
+  finished yet (then it trains first, in this call)."""
+  section = name_of[group[0]].split(":")[0]
+  ref_name = next(sec.reference for sec in sections if sec.name == section)
+  ref = next(e for e in mine if e.section == section and e.cond.name == ref_name)
+  f = locate(ref.job, s.out, s.config, s.seeds)
+  if f is None or not f.finished:
+    return "its baseline trains first (unless a finished run holds the condition)"
+  if not os.path.isdir(os.path.join(f.path, "checkpoints")):
+    return (f"cannot train here: its baseline's folder {os.path.basename(f.path)} keeps no "
+            "checkpoint (a folder copied without them, as results/ keeps its runs)")
+  return "its baseline is finished (unless a finished run holds the condition)"
+
+
+def _names(group, name_of) -> str:
+  return ", ".join(name_of[j] for j in group)
+
+
+def describe(sections, robots, s: Settings, only=None) -> str:
+  """The plan of ``run_sections(sections, robots, s, only=only)`` as text (module docstring);
+  trains nothing, writes nothing."""
+  only = check_conditions(sections, robots, s.config.total_steps, only)
+  entries = [e for e in _plan(sections, robots, s) if only is None or e.cond.name in only]
+  n_seeds = len(s.seeds)
+  lines = [f"plan: {', '.join(sec.name for sec in sections)}; {n_seeds} seed(s) x "
+           f"{s.config.total_steps} env steps per run; under {s.out}"]
+  todo_programs = todo_runs = waiting_programs = 0
+  for robot in dict.fromkeys(e.robot for e in entries):
+    mine = [e for e in entries if e.robot == robot]
+    name_of: dict[Job, str] = {}
+    for e in mine:                      # a job several sections share is named once
+      job = e.job if e.job is not None else _standin_job(e, s)
+      name_of.setdefault(job, f"{e.section}:{e.cond.name}")
+    stage1 = list(dict.fromkeys(e.job for e in mine if e.job is not None))
+    located = {j: locate(j, s.out, s.config, s.seeds) for j in stage1}
+    done = [j for j in stage1 if located[j] is not None and located[j].finished]
+    todo = group_jobs([j for j in stage1 if j not in done])
+    later = group_jobs(list(dict.fromkeys(_standin_job(e, s) for e in mine if e.job is None)))
+    lines.append(f"{robot}: {len(todo)} program(s) to train, {len(later)} more after the "
+                 f"baseline, {len(done)} condition(s) finished")
+    for group in todo:
+      got = [located[j] for j in group if located[j] is not None]
+      state = "not started"
+      if got:
+        f = max(got, key=lambda f: f.n_evals)
+        again = ("resumes" if f.record.get("checkpoint_buffer", True)
+                 else "starts over: its checkpoints hold no replay buffer")
+        state = (f"cut off at {f.n_evals} of {f.n_total} evaluations in "
+                 f"{os.path.basename(f.path)} (a rerun {again})")
+      lines.append(f"  train: {len(group)} condition(s) x {n_seeds} seed(s) = "
+                   f"{len(group) * n_seeds} runs, {_agent_steps(group[0], s)} agent steps "
+                   f"[{_names(group, name_of)}]: {state}")
+      todo_programs, todo_runs = todo_programs + 1, todo_runs + len(group) * n_seeds
+    for group in later:
+      lines.append(f"  after the baseline: {len(group)} condition(s) x {n_seeds} seed(s), "
+                   f"{_agent_steps(group[0], s)} agent steps [{_names(group, name_of)}]: "
+                   + _baseline_state(mine, sections, group, name_of, s))
+      waiting_programs += 1
+    by_folder: dict[str, list[Job]] = {}
+    for j in done:
+      by_folder.setdefault(os.path.basename(located[j].path), []).append(j)
+    for folder, jobs in by_folder.items():
+      lines.append(f"  finished in {folder}: [{_names(jobs, name_of)}]")
+  lines.append(f"in all: {todo_programs} program(s) to train ({todo_runs} runs), "
+               f"{waiting_programs} more after their baseline; each program costs about the "
+               "same whatever its runs on a GPU (experiments/gpu/README.md)")
+  return "\n".join(lines)

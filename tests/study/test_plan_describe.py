@@ -1,0 +1,99 @@
+"""``--plan``: the programs a study call would train, counted by hand against the sections'
+conditions (study.md), and their state read from run folders written here (config.json and
+curves.csv, as train_run leaves them without checkpoints). Nothing trains."""
+from __future__ import annotations
+
+import json
+import os
+
+from envdesign_jax.study import SECTIONS, Settings
+from envdesign_jax.study.__main__ import main
+from envdesign_jax.study.jobs import make_job
+from envdesign_jax.study.plan import describe
+from envdesign_jax.td3 import TD3Config
+
+BUDGET = 100_000
+CONFIG = TD3Config(total_steps=BUDGET)        # evaluations every 5000 env steps: 21 in all
+SEEDS = (0, 1, 2, 3, 4)
+
+
+def _settings(out) -> Settings:
+  return Settings(CONFIG, SEEDS, str(out), log=None)
+
+
+def _folder(out, robot, name, n_evals, checkpoints=False):
+  """The default (reference) run of ``robot`` with ``n_evals`` evaluations of each seed."""
+  job = make_job(robot, SECTIONS["termination"].conditions(robot, BUDGET)[0], CONFIG)
+  d = os.path.join(out, "runs", robot, name)
+  os.makedirs(os.path.join(d, "checkpoints") if checkpoints else d)
+  with open(os.path.join(d, "config.json"), "w") as f:
+    json.dump({**job.record(CONFIG, SEEDS), "conditions": [{}]}, f)
+  with open(os.path.join(d, "curves.csv"), "w") as f:
+    f.write("env_steps,seed,condition,test_return\n")
+    f.write("".join(f"{5000 * i},{seed},default,1.0\n" for i in range(n_evals) for seed in SEEDS))
+  return d
+
+
+def test_one_program_holds_every_condition_of_one_static_config(tmp_path):
+  """Hopper's isd + termination + torque_limits on an empty folder: 8 kappas + infinite
+  bootstrap + lambda 0.6, 0.8, 1.2, 1.6 + the two curricula + kappa = 1 tested at 0 (lambda = 1
+  is kappa = 0) = 16 conditions, one program (the GPU's 80-run program, results/README.md)."""
+  text = describe([SECTIONS[n] for n in ("isd", "termination", "torque_limits")], ["hopper"],
+                  _settings(tmp_path))
+  assert "hopper: 1 program(s) to train, 0 more after the baseline, 0 condition(s) finished" \
+      in text
+  (line,) = [x for x in text.splitlines() if x.startswith("  train:")]
+  assert line.startswith("  train: 16 condition(s) x 5 seed(s) = 80 runs, 100000 agent steps")
+  assert line.endswith(": not started")
+  assert "in all: 1 program(s) to train (80 runs), 0 more after their baseline" in text
+  assert not os.path.exists(tmp_path / "runs")          # nothing written
+
+
+def test_static_configs_are_programs_of_their_own(tmp_path):
+  """Hopper's representation + control_frequency: the baseline (= AR=1), no contacts and AR 2,
+  3, 4 are five programs; phase and pre-trained wait on the baseline. AR = 3's agent steps by
+  hand: eval_every 5000 rounds down to 4998 (a multiple of 3 x policy_freq 2), 20 periods of it
+  = 99960 env steps = 33320 agent steps."""
+  text = describe([SECTIONS["representation"], SECTIONS["control_frequency"]], ["hopper"],
+                  _settings(tmp_path))
+  train = [x for x in text.splitlines() if x.startswith("  train:")]
+  assert len(train) == 5
+  assert any("50000 agent steps [control_frequency:AR=2]" in x for x in train)
+  assert any("33320 agent steps [control_frequency:AR=3]" in x for x in train)
+  assert any("25000 agent steps [control_frequency:AR=4]" in x for x in train)
+  assert any("[representation:baseline]" in x for x in train)    # AR=1 is the same job
+  later = [x for x in text.splitlines() if x.startswith("  after the baseline:")]
+  assert [x.split("[")[1].split("]")[0] for x in later] == ["representation:phase",
+                                                           "representation:pre-trained"]
+  assert all(x.endswith("its baseline trains first (unless a finished run holds the condition)")
+             for x in later)
+  assert "in all: 5 program(s) to train (25 runs), 2 more after their baseline" in text
+
+
+def test_finished_cut_off_and_checkpointless_runs_are_told_apart(tmp_path):
+  """A finished Hopper baseline without checkpoints (as results/ keeps it): stage 2 cannot train
+  there; a Walker2D baseline cut off at 9 of 21 evaluations is a program to train again."""
+  _folder(tmp_path, "hopper", "default-aaaa", 21)
+  _folder(tmp_path, "walker2d", "default-bbbb", 9)
+  text = describe([SECTIONS["representation"]], ["hopper", "walker2d"], _settings(tmp_path))
+  lines = text.splitlines()
+  assert "  finished in default-aaaa: [representation:baseline]" in lines
+  hopper_later = [x for x in lines if x.startswith("  after the baseline:")][:2]
+  assert all("cannot train here: its baseline's folder default-aaaa keeps no checkpoint" in x
+             for x in hopper_later)
+  (cut,) = [x for x in lines if "[representation:baseline]" in x and x.startswith("  train:")]
+  assert cut.endswith("cut off at 9 of 21 evaluations in default-bbbb (a rerun resumes)")
+  # with its checkpoints the finished baseline lets stage 2 train
+  _folder(tmp_path / "ck", "hopper", "default-cccc", 21, checkpoints=True)
+  text = describe([SECTIONS["representation"]], ["hopper"], _settings(tmp_path / "ck"))
+  assert text.count("its baseline is finished (unless a finished run holds the condition)") == 2
+
+
+def test_the_command_line_plan_trains_and_writes_nothing(tmp_path, capsys):
+  out = tmp_path / "study"
+  assert main(["termination", "--robots", "ant", "--seeds", "5", "--budget", str(BUDGET),
+               "--out", str(out), "--plan"]) == 0
+  text = capsys.readouterr().out
+  assert "ant: 1 program(s) to train" in text
+  assert "2 condition(s) x 5 seed(s) = 10 runs, 100000 agent steps" in text
+  assert not out.exists()
