@@ -117,6 +117,26 @@ def _check_args(segment_evals, seeds, curriculum, conditions, env_kwargs) -> lis
   return seeds
 
 
+def program_inputs(env, config: TD3Config, seeds, env_kwargs, eval_kwargs, conditions,
+                   curriculum, representation, devices, segment_evals: int = 1):
+  """What train_run builds before its folder: the conditions and seeds checked, the resolved
+  representation, the (shared) program, the params [C] laid out for it and the keys with the
+  padding seeds. run.ahead.compile_ahead builds the same, so its compile is train_run's."""
+  conditions = [dict(c) for c in (conditions or [{}])]
+  seeds = _check_args(segment_evals, seeds, curriculum, conditions, env_kwargs)
+  if representation:
+    representation = resolve_representation(representation)
+  env_obj, prog = get_program(env, env_kwargs, config, curriculum, representation, devices)
+  params = tuple(prog.place(t, prog.replicated)
+                 for t in condition_params(env_obj, config, eval_kwargs, conditions))
+  # padding seeds (to split the seeds evenly, at least 2 per device: sharding.py): extra runs with
+  # keys of their own, dropped from every output and from the checkpoints
+  n_pad = prog.pad_seeds(len(seeds))
+  keys = jnp.stack([jax.random.PRNGKey(s) for s in seeds] +
+                   [jax.random.PRNGKey(max(seeds) + 1 + i) for i in range(n_pad)])
+  return conditions, seeds, representation, env_obj, prog, params, n_pad, keys
+
+
 def _record(run: _Run, env_kwargs, eval_kwargs, extra, curriculum, representation,
             checkpoint_buffer) -> dict:
   """config.json: what was run (folder.IDENTITY_KEYS) and how."""
@@ -306,18 +326,9 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
   started = time.time()
   if max_minutes is not None and not max_minutes > 0:
     raise ValueError(f"max_minutes must be a number > 0, got {max_minutes!r}")
-  conditions = [dict(c) for c in (conditions or [{}])]
-  seeds = _check_args(segment_evals, seeds, curriculum, conditions, env_kwargs)
-  if representation:
-    representation = resolve_representation(representation)
-  env_obj, prog = get_program(env, env_kwargs, config, curriculum, representation, devices)
-  params = (prog.place(t, prog.replicated)
-            for t in condition_params(env_obj, config, eval_kwargs, conditions))
-  # padding seeds (to split the seeds evenly, at least 2 per device: sharding.py): extra runs with
-  # keys of their own, dropped from every output and from the checkpoints
-  n_pad = prog.pad_seeds(len(seeds))
-  keys = jnp.stack([jax.random.PRNGKey(s) for s in seeds] +
-                   [jax.random.PRNGKey(max(seeds) + 1 + i) for i in range(n_pad)])
+  conditions, seeds, representation, env_obj, prog, params, n_pad, keys = program_inputs(
+      env, config, seeds, env_kwargs, eval_kwargs, conditions, curriculum, representation,
+      devices, segment_evals)
   robot = env_label(env)
   run_dir = run_dir or os.path.join("runs", robot.replace(":", "_"))
   run = _Run(robot, config, prog, seeds, conditions, *params, keys, n_pad, run_dir,
@@ -359,7 +370,8 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
     run.log(f"[{robot}] compiling the training program ({len(conditions)} condition(s) x "
             f"{len(seeds)} seed(s); on a CPU this takes from seconds to minutes)...")
     compile_s = prog.compile(template, run.train_params, run.eval_params, run.agent_params)
-    run.log(f"[{robot}] training program compiled in {compile_s:.1f} s ({len(conditions)} "
+    how = f"compiled in {compile_s:.1f} s" if compile_s else "found compiled (run.ahead)"
+    run.log(f"[{robot}] training program {how} ({len(conditions)} "
             f"condition(s) x {len(seeds)} seed(s), {run.td3.n_periods} evaluation periods of "
             f"{run.td3.period_steps} agent steps)")
     state, done, rows = restored if restored is not None else _start(run)

@@ -64,6 +64,9 @@ def build_parser() -> argparse.ArgumentParser:
   p.add_argument("--conditions", default=None,
                  help="train only these conditions (names as --list gives them, comma separated)")
   p.add_argument("--report-only", action="store_true", help="rewrite the outputs, train nothing")
+  p.add_argument("--compile-ahead", default="auto", choices=("auto", "on", "off"),
+                 help="compile the next program while one trains (auto: on a GPU/TPU, not on "
+                      "a CPU)")
   p.add_argument("--plan", action="store_true",
                  help="print the programs this call would train (what is missing under --out) "
                       "and what is finished; train and write nothing")
@@ -83,7 +86,8 @@ def settings_from_args(args, log=print) -> Settings:
   return Settings(config, tuple(range(n)), args.out,
                   segment_evals=args.segment_evals or preset.segment_evals,
                   checkpoint_buffer=not args.no_buffer_checkpoints, deadline=deadline, log=log,
-                  phase_period_fallback=args.phase_period_fallback)
+                  phase_period_fallback=args.phase_period_fallback,
+                  compile_ahead={"auto": None, "on": True, "off": False}[args.compile_ahead])
 
 
 def main(argv=None) -> int:

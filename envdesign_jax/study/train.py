@@ -6,7 +6,10 @@ import dataclasses
 import os
 import time
 
+import jax
+
 from envdesign_jax.run import train_run
+from envdesign_jax.run.ahead import Ahead
 from envdesign_jax.run.folder import norm
 from envdesign_jax.run.runner import TrainingDiverged
 from envdesign_jax.study.jobs import Job, folder_name, group_jobs, locate, read_folder
@@ -29,6 +32,14 @@ class Settings:
   deadline: float | None = None        # time.time() by which every call stops
   phase_period_fallback: float | None = None   # T (s) where no gait period can be estimated
   log: object = print
+  # compile the next program while one trains (run.ahead); None: on a GPU/TPU, not on a CPU
+  # (whose cores the running program uses)
+  compile_ahead: bool | None = None
+
+  def ahead(self) -> bool:
+    if self.compile_ahead is None:
+      return jax.default_backend() != "cpu"
+    return bool(self.compile_ahead)
 
   def minutes_left(self) -> float | None:
     return None if self.deadline is None else (self.deadline - time.time()) / 60.0
@@ -45,6 +56,14 @@ def _folder_for(group: list[Job], s: Settings) -> str:
   return os.path.join(s.out, "runs", group[0].robot, folder_name(group, s.config, s.seeds))
 
 
+def _run_args(group: list[Job], s: Settings) -> dict:
+  """train_run's (and compile_ahead's) arguments for ``group``'s program."""
+  j0 = group[0]
+  return dict(env=j0.robot, config=j0.config(s.config), seeds=list(s.seeds),
+              env_kwargs=dict(j0.static_env) or None,
+              conditions=[dict(j.traced) for j in group], representation=j0.representation)
+
+
 def train_jobs(jobs: list[Job], s: Settings, skip=(), trained: set | None = None) -> dict:
   """Trains the jobs no finished folder holds, one program per group; returns
   {folder path: "finished" | "stopped" | "not started" | "diverged: ..."} for the groups
@@ -56,32 +75,42 @@ def train_jobs(jobs: list[Job], s: Settings, skip=(), trained: set | None = None
           if not ((f := locate(j, s.out, s.config, s.seeds)) and f.finished)]
   status = {}
   groups = group_jobs(todo)
-  for i, group in enumerate(groups):
-    j0 = group[0]
-    path = _folder_for(group, s)
-    if path in skip:
-      continue
-    left = s.minutes_left()
-    if left is not None and left < MIN_MINUTES:
-      log(f"[study] {path}: not started ({left:.1f} min left of --max-minutes)")
-      status[path] = "not started"
-      continue
-    log(f"[study] program {i + 1}/{len(groups)}: {j0.robot} {os.path.basename(path)} "
-        f"({len(group)} condition(s) x {len(s.seeds)} seed(s))")
-    old = read_folder(path)
-    # a checkpoint without the replay buffer cannot resume exactly: such a run starts over
-    resume = old is None or old.record.get("checkpoint_buffer", True)
-    try:
-      res = train_run(j0.robot, j0.config(s.config), list(s.seeds), path,
-                      env_kwargs=dict(j0.static_env) or None,
-                      conditions=[dict(j.traced) for j in group],
-                      representation=j0.representation, segment_evals=s.segment_evals,
-                      max_minutes=left, checkpoint=True,
-                      checkpoint_buffer=s.checkpoint_buffer, resume=bool(resume), log=log)
-      status[path] = "finished" if res.finished else "stopped"
-    except TrainingDiverged as e:
-      log(f"[study] {path}: {e}")
-      status[path] = f"diverged: {e}"
-    if trained is not None:
-      trained.update(group)
+  paths = [_folder_for(g, s) for g in groups]
+  ahead = Ahead() if s.ahead() and len(groups) > 1 else None
+  try:
+    for i, group in enumerate(groups):
+      j0, path = group[0], paths[i]
+      if path in skip:
+        continue
+      left = s.minutes_left()
+      if left is not None and left < MIN_MINUTES:
+        log(f"[study] {path}: not started ({left:.1f} min left of --max-minutes)")
+        status[path] = "not started"
+        continue
+      log(f"[study] program {i + 1}/{len(groups)}: {j0.robot} {os.path.basename(path)} "
+          f"({len(group)} condition(s) x {len(s.seeds)} seed(s))")
+      if ahead is not None:
+        note = ahead.wait(path)
+        if note:
+          log(f"[study] program {i + 1}/{len(groups)}: {note}")
+        nxt = next((k for k in range(i + 1, len(groups)) if paths[k] not in skip), None)
+        if nxt is not None:          # compiles while this one trains
+          ahead.start(paths[nxt], **_run_args(groups[nxt], s))
+      old = read_folder(path)
+      # a checkpoint without the replay buffer cannot resume exactly: such a run starts over
+      resume = old is None or old.record.get("checkpoint_buffer", True)
+      try:
+        a = _run_args(group, s)
+        res = train_run(a.pop("env"), a.pop("config"), a.pop("seeds"), path, **a,
+                        segment_evals=s.segment_evals, max_minutes=left, checkpoint=True,
+                        checkpoint_buffer=s.checkpoint_buffer, resume=bool(resume), log=log)
+        status[path] = "finished" if res.finished else "stopped"
+      except TrainingDiverged as e:
+        log(f"[study] {path}: {e}")
+        status[path] = f"diverged: {e}"
+      if trained is not None:
+        trained.update(group)
+  finally:
+    if ahead is not None:
+      ahead.close()
   return status

@@ -1,0 +1,107 @@
+"""Compiling a run's program ahead (run.ahead): the train_run that follows finds it compiled
+and trains exactly as one that compiled itself; the study compiles each next program while one
+trains, with the arguments that program's train_run gets."""
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import threading
+
+import pandas as pd
+
+from envdesign_jax.run import ahead as run_ahead
+from envdesign_jax.run import programs, train_run
+from envdesign_jax.study import SECTIONS, Settings
+from envdesign_jax.study import train as study_train
+from envdesign_jax.study.jobs import make_job
+from envdesign_jax.td3 import TD3Config
+from tests.helpers.runs import RUN_CFG, RUN_KW
+from tests.helpers.toy_envs import make_toy
+
+
+def _timing(d) -> dict:
+  with open(os.path.join(d, "timing.json")) as f:
+    return json.load(f)
+
+
+def _forget(config):
+  """Drops the process's programs of ``config`` (one no other test uses), so that the next
+  run of it compiles again."""
+  for key in [k for k in programs._PROGRAMS if k[2] == config]:
+    del programs._PROGRAMS[key]
+
+
+def test_a_run_compiled_ahead_trains_as_one_that_compiled_itself(tmp_path):
+  cfg = dataclasses.replace(RUN_CFG, hidden_sizes=(8, 8))     # a program of this test's own
+  env = make_toy("point_mass")
+  _forget(cfg)
+  ref = train_run(env, cfg, run_dir=str(tmp_path / "own"), **RUN_KW)
+  assert _timing(tmp_path / "own")["compile_s"] > 0
+  _forget(cfg)
+  kw = {k: RUN_KW[k] for k in ("seeds", "conditions")}
+  # on another thread, as the study does it
+  took = []
+  t = threading.Thread(target=lambda: took.append(run_ahead.compile_ahead(env, cfg, **kw)))
+  t.start()
+  t.join()
+  assert took[0] > 0
+  assert run_ahead.compile_ahead(env, cfg, **kw) == 0.0      # compiled once
+  logs = []
+  got = train_run(env, cfg, run_dir=str(tmp_path / "early"), **{**RUN_KW, "log": logs.append})
+  assert _timing(tmp_path / "early")["compile_s"] == 0.0
+  assert any("training program found compiled" in x for x in logs)
+  pd.testing.assert_frame_equal(ref.curves, got.curves)     # bit for bit
+
+
+def test_the_study_compiles_the_next_program_while_one_trains(tmp_path, monkeypatch):
+  """Three programs (AR = 1, 2, 3): program k + 1 compiles WHILE program k trains (the fake
+  train_run of program k waits for that compile to begin), with program k + 1's own train_run
+  arguments, and is waited for before it trains; nothing is compiled after the last."""
+  events, begun = [], {k: threading.Event() for k in (1, 2, 3)}
+
+  def fake_compile(env, config, seeds, env_kwargs=None, conditions=None, representation=None):
+    ar = (env_kwargs or {}).get("action_repeat", 1)
+    events.append(("compile", ar, (env, config, tuple(seeds), str(conditions), representation)))
+    begun[ar].set()
+    return 1.5
+
+  def fake_train(robot, config, seeds, path, env_kwargs=None, conditions=None,
+                 representation=None, **kw):
+    ar = (env_kwargs or {}).get("action_repeat", 1)
+    overlapped = ar == 3 or begun[ar + 1].wait(timeout=60)
+    events.append(("train", ar, (robot, config, tuple(seeds), str(conditions), representation),
+                   overlapped))
+    return type("R", (), {"finished": True})()
+  monkeypatch.setattr(run_ahead, "compile_ahead", fake_compile)
+  monkeypatch.setattr(study_train, "train_run", fake_train)
+  cfg = TD3Config(total_steps=600, start_steps=300, eval_every=300)
+  logs = []
+  s = Settings(cfg, (0, 1), str(tmp_path), log=logs.append, compile_ahead=True)
+  conds = SECTIONS["control_frequency"].conditions("hopper", 600)[:3]
+  status = study_train.train_jobs([make_job("hopper", c, cfg) for c in conds], s)
+  assert list(status.values()) == ["finished"] * 3
+  trains = [e for e in events if e[0] == "train"]
+  compiles = {e[1]: e[2] for e in events if e[0] == "compile"}
+  assert [e[1] for e in trains] == [1, 2, 3] and all(e[3] for e in trains)
+  assert sorted(compiles) == [2, 3]                          # none for the first, none after
+  assert all(compiles[e[1]] == e[2] for e in trains[1:])     # train_run's own arguments
+  for k in (2, 3):          # compiled before it trained (waited for)
+    assert events.index(next(e for e in events if e[:2] == ("compile", k))) < \
+        events.index(trains[k - 1])
+  assert sum("compiled ahead in 1.5 s" in x for x in logs) == 2
+  # off (the default on a CPU): nothing compiles ahead
+  events.clear()
+  s.compile_ahead, s.out = None, str(tmp_path / "off")
+  study_train.train_jobs([make_job("hopper", c, cfg) for c in conds], s)
+  assert [e[0] for e in events] == ["train"] * 3
+
+
+def test_the_study_command_line_switches_it():
+  from envdesign_jax.study.__main__ import build_parser, settings_from_args
+  p = build_parser()
+  got = {v: settings_from_args(p.parse_args(["termination", "--compile-ahead", v])).compile_ahead
+         for v in ("auto", "on", "off")}
+  assert got == {"auto": None, "on": True, "off": False}
+  assert settings_from_args(p.parse_args(["termination"])).compile_ahead is None
+  assert Settings(TD3Config(), (0,), "x", compile_ahead=None).ahead() is False   # on the CPU
