@@ -51,6 +51,7 @@ def test_a_run_compiled_ahead_trains_as_one_that_compiled_itself(tmp_path):
   got = train_run(env, cfg, run_dir=str(tmp_path / "early"), **{**RUN_KW, "log": logs.append})
   assert _timing(tmp_path / "early")["compile_s"] == 0.0
   assert any("training program found compiled" in x for x in logs)
+  assert not any("compiling the training program" in x for x in logs)
   pd.testing.assert_frame_equal(ref.curves, got.curves)     # bit for bit
 
 
