@@ -92,10 +92,10 @@ def estimate_period(signal, dt: float) -> float:
   up, half = start + above[0], n // 2
   down = np.flatnonzero(ac[up:] < 0)
   stop = up + (down[0] if down.size else len(ac) - up)
-  k = up + int(np.argmax(ac[up:min(stop, half + 1)])) if up <= half else None
-  if k is None or (k == half and stop > half + 1):
-    raise ValueError(f"estimate_period: no repeat within half the trace ({half} of {n} "
-                     "samples): fewer than two cycles, no period")
+  k = up + int(np.argmax(ac[up:stop]))
+  if k > half:
+    raise ValueError(f"estimate_period: no repeat within half the trace (its peak is at lag "
+                     f"{k} of {n} samples): fewer than two cycles, no period")
   if 0 < k < n - 1:
     a, b, c = ac[k - 1], ac[k], ac[k + 1]
     den = a - 2 * b + c

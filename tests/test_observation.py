@@ -42,13 +42,16 @@ def test_estimate_period_of_a_noisy_gait_trace():
 
 
 def test_estimate_period_needs_two_cycles():
-  """A trace holding 1.4 cycles (a slow drift, as a half-trained policy's joint gives) has no
-  period; 2.5 cycles of the same wave give it back."""
+  """A trace holding 1.4 or 1.9 cycles (a slow drift, as a half-trained policy's joint gives)
+  has no period; 2.5 and 3 cycles of the same wave give it back."""
   dt = 0.0165
   t = np.arange(1000) * dt
   slow = np.sin(2 * np.pi * t / (t[-1] / 1.4))
   with pytest.raises(ValueError, match="half the trace"):
     observation.estimate_period(slow, dt)
-  period = t[-1] / 2.5
-  assert observation.estimate_period(np.sin(2 * np.pi * t / period), dt) == \
-      pytest.approx(period, rel=0.02)
+  with pytest.raises(ValueError, match="half the trace"):
+    observation.estimate_period(np.sin(2 * np.pi * t / (t.size * dt / 1.9)), dt)
+  for cycles in (2.5, 3.0):
+    period = t.size * dt / cycles
+    assert observation.estimate_period(np.sin(2 * np.pi * t / period), dt) == \
+        pytest.approx(period, rel=0.02)

@@ -8,7 +8,11 @@ the program's cache (BatchedProgram.compile, keyed by the shapes), so the train_
 follows finds it compiled. ``Ahead`` runs it on one background thread: XLA compiles with the
 Python lock released, and a training run spends its time waiting on the device, so on a
 machine with cores to spare the compile costs the run in progress little. What it does not
-do: the init and step-0 evaluation programs (smaller) still compile when the run starts.
+do: the init and step-0 evaluation programs (smaller) still compile when the run starts. On a
+GPU, XLA's autotuning times candidate kernels while the other program trains, so it may pick
+other kernels than a compile on an idle card would (a run compiled ahead is bit for bit one
+that compiled itself on the CPU: tests/run/test_ahead.py). A compile under way when the process
+ends is waited for at exit (the pool's thread), at most one compile's time.
 """
 from __future__ import annotations
 

@@ -367,12 +367,12 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
     run_info.start(run_dir, started, restored[1] if restored is not None else 0,
                    fresh=restored is None, log=run.log)
     template = prog.template(keys, run.train_params)
-    if not prog.is_compiled(template, run.train_params, run.eval_params, run.agent_params):
-      run.log(f"[{robot}] compiling the training program ({len(conditions)} condition(s) x "
-              f"{len(seeds)} seed(s); on a CPU this takes from seconds to minutes)...")
+    run.log(f"[{robot}] compiling the training program ({len(conditions)} condition(s) x "
+            f"{len(seeds)} seed(s); on a CPU this takes from seconds to minutes)...")
     compile_s = prog.compile(template, run.train_params, run.eval_params, run.agent_params)
-    how = f"compiled in {compile_s:.1f} s" if compile_s else "found compiled (run.ahead)"
-    run.log(f"[{robot}] training program {how} ({len(conditions)} "
+    how = (f"in {compile_s:.1f} s" if compile_s else
+           "already (compiled ahead, or by an earlier run in this process)")
+    run.log(f"[{robot}] training program compiled {how} ({len(conditions)} "
             f"condition(s) x {len(seeds)} seed(s), {run.td3.n_periods} evaluation periods of "
             f"{run.td3.period_steps} agent steps)")
     state, done, rows = restored if restored is not None else _start(run)

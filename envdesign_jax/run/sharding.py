@@ -164,9 +164,6 @@ class BatchedProgram:
     return (jax.tree.map(shape(self.run_sharding), state),
             *(jax.tree.map(shape(self.replicated), t) for t in (tp, ep, ap)))
 
-  def is_compiled(self, state, tp, ep, ap) -> bool:
-    return self._signature((state, tp, ep, ap)) in self._compiled
-
   def compile(self, state, tp, ep, ap) -> float:
     sig = self._signature((state, tp, ep, ap))
     if sig in self._compiled:

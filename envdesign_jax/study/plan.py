@@ -14,10 +14,10 @@ from __future__ import annotations
 import dataclasses
 import os
 
-from envdesign_jax.study.jobs import Job, group_jobs, locate, make_job
+from envdesign_jax.study.jobs import Job, group_jobs, locate, make_job, read_folder
 from envdesign_jax.study.runner import _plan, check_conditions
 from envdesign_jax.study.sections import BASELINE, PERIOD
-from envdesign_jax.study.train import Settings
+from envdesign_jax.study.train import Settings, _folder_for
 
 # stand-ins for what stage 1 gives: only the grouping is asked of the jobs they make
 _PERIOD_STANDIN = 1.0
@@ -36,20 +36,43 @@ def _agent_steps(job: Job, s: Settings) -> int:
   return job.config(s.config).total_steps // repeat
 
 
-def _baseline_state(mine, sections, group, name_of, s: Settings) -> str:
+def _baseline_state(everything, called, sections, group, name_of, s: Settings) -> str:
   """Whether this call can train a stage-2 program: its section's baseline finished with its
-  checkpoints (networks are read from them), finished without (results/ keeps none), or not
-  finished yet (then it trains first, in this call)."""
+  checkpoints (networks are read from them), finished without (results/ keeps none), not
+  finished yet (then it trains first, in this call), or left out by --conditions.
+  ``everything``: the robot's entries before --conditions; ``called``: the jobs it keeps."""
   section = name_of[group[0]].split(":")[0]
   ref_name = next(sec.reference for sec in sections if sec.name == section)
-  ref = next(e for e in mine if e.section == section and e.cond.name == ref_name)
+  ref = next(e for e in everything if e.section == section and e.cond.name == ref_name)
   f = locate(ref.job, s.out, s.config, s.seeds)
+  if (f is None or not f.finished) and ref.job not in called:
+    return (f"its baseline ({ref_name!r}) is not finished and not in --conditions: it cannot "
+            "train in this call")
   if f is None or not f.finished:
-    return "its baseline trains first (unless a finished run holds the condition)"
+    return "its baseline trains first"
   if not os.path.isdir(os.path.join(f.path, "checkpoints")):
     return (f"cannot train here: its baseline's folder {os.path.basename(f.path)} keeps no "
             "checkpoint (a folder copied without them, as results/ keeps its runs)")
-  return "its baseline is finished (unless a finished run holds the condition)"
+  return "its baseline is finished"
+
+
+def _todo_state(group, located, s: Settings) -> str:
+  """Where ``group`` trains (train._folder_for, as train_jobs picks it) and how far that
+  folder got; a cut-off run of its conditions elsewhere (grouped otherwise) is named too."""
+  path = _folder_for(group, s)
+  here = read_folder(path)
+  if here is not None and here.n_evals:
+    again = ("resumes" if here.record.get("checkpoint_buffer", True)
+             else "starts over: its checkpoints hold no replay buffer")
+    return (f"cut off at {here.n_evals} of {here.n_total} evaluations in "
+            f"{os.path.basename(path)} (a rerun {again})")
+  other = [f for f in (located[j] for j in group) if f is not None and f.path != path]
+  if other:
+    f = max(other, key=lambda f: f.n_evals)
+    return (f"not started (a run cut off at {f.n_evals} of {f.n_total} evaluations in "
+            f"{os.path.basename(f.path)} holds some of it, in another grouping: it trains "
+            f"afresh in {os.path.basename(path)})")
+  return "not started"
 
 
 def _names(group, name_of) -> str:
@@ -60,13 +83,15 @@ def describe(sections, robots, s: Settings, only=None) -> str:
   """The plan of ``run_sections(sections, robots, s, only=only)`` as text (module docstring);
   trains nothing, writes nothing."""
   only = check_conditions(sections, robots, s.config.total_steps, only)
-  entries = [e for e in _plan(sections, robots, s) if only is None or e.cond.name in only]
+  planned = _plan(sections, robots, s)
+  entries = [e for e in planned if only is None or e.cond.name in only]
   n_seeds = len(s.seeds)
   lines = [f"plan: {', '.join(sec.name for sec in sections)}; {n_seeds} seed(s) x "
            f"{s.config.total_steps} env steps per run; under {s.out}"]
   todo_programs = todo_runs = waiting_programs = 0
   for robot in dict.fromkeys(e.robot for e in entries):
     mine = [e for e in entries if e.robot == robot]
+    called = {e.job for e in mine if e.job is not None}
     name_of: dict[Job, str] = {}
     for e in mine:                      # a job several sections share is named once
       job = e.job if e.job is not None else _standin_job(e, s)
@@ -79,14 +104,7 @@ def describe(sections, robots, s: Settings, only=None) -> str:
     lines.append(f"{robot}: {len(todo)} program(s) to train, {len(later)} more after the "
                  f"baseline, {len(done)} condition(s) finished")
     for group in todo:
-      got = [located[j] for j in group if located[j] is not None]
-      state = "not started"
-      if got:
-        f = max(got, key=lambda f: f.n_evals)
-        again = ("resumes" if f.record.get("checkpoint_buffer", True)
-                 else "starts over: its checkpoints hold no replay buffer")
-        state = (f"cut off at {f.n_evals} of {f.n_total} evaluations in "
-                 f"{os.path.basename(f.path)} (a rerun {again})")
+      state = _todo_state(group, located, s)
       lines.append(f"  train: {len(group)} condition(s) x {n_seeds} seed(s) = "
                    f"{len(group) * n_seeds} runs, {_agent_steps(group[0], s)} agent steps "
                    f"[{_names(group, name_of)}]: {state}")
@@ -94,14 +112,17 @@ def describe(sections, robots, s: Settings, only=None) -> str:
     for group in later:
       lines.append(f"  after the baseline: {len(group)} condition(s) x {n_seeds} seed(s), "
                    f"{_agent_steps(group[0], s)} agent steps [{_names(group, name_of)}]: "
-                   + _baseline_state(mine, sections, group, name_of, s))
+                   + _baseline_state([e for e in planned if e.robot == robot], called,
+                                     sections, group, name_of, s))
       waiting_programs += 1
     by_folder: dict[str, list[Job]] = {}
     for j in done:
       by_folder.setdefault(os.path.basename(located[j].path), []).append(j)
     for folder, jobs in by_folder.items():
       lines.append(f"  finished in {folder}: [{_names(jobs, name_of)}]")
-  lines.append(f"in all: {todo_programs} program(s) to train ({todo_runs} runs), "
-               f"{waiting_programs} more after their baseline; each program costs about the "
-               "same whatever its runs on a GPU (experiments/gpu/README.md)")
+  lines.append(f"in all: {todo_programs} program(s) to train ({todo_runs} runs), at most "
+               f"{waiting_programs} more after their baseline (a stage-2 run that is finished or "
+               "cut off is not looked for here: its job is known only once the baseline's "
+               "period or actor is read); each program costs about the same whatever its runs "
+               "on a GPU (experiments/gpu/README.md)")
   return "\n".join(lines)

@@ -163,6 +163,8 @@ def _commands(d: str, command: str, trained: bool) -> list[str]:
   if os.path.isfile(os.path.join(d, "findings.json")):
     with open(os.path.join(d, "findings.json")) as f:
       old = json.load(f).get("commands", [])
+  # a --report-only command that an older report recorded did not train either
+  old = [c for c in old if "--report-only" not in c.split()]
   return list(dict.fromkeys(old + ([command] if trained else [])))
 
 

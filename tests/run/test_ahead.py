@@ -7,7 +7,9 @@ import dataclasses
 import json
 import os
 import threading
+import time
 
+import jax
 import pandas as pd
 
 from envdesign_jax.run import ahead as run_ahead
@@ -50,9 +52,8 @@ def test_a_run_compiled_ahead_trains_as_one_that_compiled_itself(tmp_path):
   logs = []
   got = train_run(env, cfg, run_dir=str(tmp_path / "early"), **{**RUN_KW, "log": logs.append})
   assert _timing(tmp_path / "early")["compile_s"] == 0.0
-  assert any("training program found compiled" in x for x in logs)
-  assert not any("compiling the training program" in x for x in logs)
-  pd.testing.assert_frame_equal(ref.curves, got.curves)     # bit for bit
+  assert any("training program compiled already (compiled ahead" in x for x in logs)
+  pd.testing.assert_frame_equal(ref.curves, got.curves)     # bit for bit (on the CPU)
 
 
 def test_the_study_compiles_the_next_program_while_one_trains(tmp_path, monkeypatch):
@@ -65,6 +66,8 @@ def test_the_study_compiles_the_next_program_while_one_trains(tmp_path, monkeypa
     ar = (env_kwargs or {}).get("action_repeat", 1)
     events.append(("compile", ar, (env, config, tuple(seeds), str(conditions), representation)))
     begun[ar].set()
+    time.sleep(0.5)               # a compile takes time: its train_run must wait for it
+    events.append(("compiled", ar))
     return 1.5
 
   def fake_train(robot, config, seeds, path, env_kwargs=None, conditions=None,
@@ -87,13 +90,12 @@ def test_the_study_compiles_the_next_program_while_one_trains(tmp_path, monkeypa
   assert [e[1] for e in trains] == [1, 2, 3] and all(e[3] for e in trains)
   assert sorted(compiles) == [2, 3]                          # none for the first, none after
   assert all(compiles[e[1]] == e[2] for e in trains[1:])     # train_run's own arguments
-  for k in (2, 3):          # compiled before it trained (waited for)
-    assert events.index(next(e for e in events if e[:2] == ("compile", k))) < \
-        events.index(trains[k - 1])
+  for k in (2, 3):          # its compile ended before it trained (waited for)
+    assert events.index(("compiled", k)) < events.index(trains[k - 1])
   assert sum("compiled ahead in 1.5 s" in x for x in logs) == 2
-  # off (the default on a CPU): nothing compiles ahead
+  # off: nothing compiles ahead
   events.clear()
-  s.compile_ahead, s.out = None, str(tmp_path / "off")
+  s.compile_ahead, s.out = False, str(tmp_path / "off")
   study_train.train_jobs([make_job("hopper", c, cfg) for c in conds], s)
   assert [e[0] for e in events] == ["train"] * 3
 
@@ -105,4 +107,5 @@ def test_the_study_command_line_switches_it():
          for v in ("auto", "on", "off")}
   assert got == {"auto": None, "on": True, "off": False}
   assert settings_from_args(p.parse_args(["termination"])).compile_ahead is None
-  assert Settings(TD3Config(), (0,), "x", compile_ahead=None).ahead() is False   # on the CPU
+  # auto: on a GPU/TPU, not on a CPU
+  assert Settings(TD3Config(), (0,), "x").ahead() is (jax.default_backend() != "cpu")

@@ -21,16 +21,21 @@ def _settings(out) -> Settings:
   return Settings(CONFIG, SEEDS, str(out), log=None)
 
 
-def _folder(out, robot, name, n_evals, checkpoints=False):
-  """The default (reference) run of ``robot`` with ``n_evals`` evaluations of each seed."""
+def _folder(out, robot, name, n_evals, checkpoints=False, bootstrap=False):
+  """The default (reference) run of ``robot`` with ``n_evals`` evaluations of each seed (with
+  ``bootstrap``, grouped with the infinite-bootstrap condition, as the termination section
+  trains it)."""
   job = make_job(robot, SECTIONS["termination"].conditions(robot, BUDGET)[0], CONFIG)
   d = os.path.join(out, "runs", robot, name)
   os.makedirs(os.path.join(d, "checkpoints") if checkpoints else d)
+  conds = [{}] + ([{"infinite_bootstrap": 1.0}] if bootstrap else [])
+  labels = ["default"] + (["infinite_bootstrap=1.0"] if bootstrap else [])
   with open(os.path.join(d, "config.json"), "w") as f:
-    json.dump({**job.record(CONFIG, SEEDS), "conditions": [{}]}, f)
+    json.dump({**job.record(CONFIG, SEEDS), "conditions": conds}, f)
   with open(os.path.join(d, "curves.csv"), "w") as f:
     f.write("env_steps,seed,condition,test_return\n")
-    f.write("".join(f"{5000 * i},{seed},default,1.0\n" for i in range(n_evals) for seed in SEEDS))
+    f.write("".join(f"{5000 * i},{seed},{c},1.0\n" for i in range(n_evals) for c in labels
+                    for seed in SEEDS))
   return d
 
 
@@ -45,7 +50,7 @@ def test_one_program_holds_every_condition_of_one_static_config(tmp_path):
   (line,) = [x for x in text.splitlines() if x.startswith("  train:")]
   assert line.startswith("  train: 16 condition(s) x 5 seed(s) = 80 runs, 100000 agent steps")
   assert line.endswith(": not started")
-  assert "in all: 1 program(s) to train (80 runs), 0 more after their baseline" in text
+  assert "in all: 1 program(s) to train (80 runs), at most 0 more after their baseline" in text
   assert not os.path.exists(tmp_path / "runs")          # nothing written
 
 
@@ -65,9 +70,8 @@ def test_static_configs_are_programs_of_their_own(tmp_path):
   later = [x for x in text.splitlines() if x.startswith("  after the baseline:")]
   assert [x.split("[")[1].split("]")[0] for x in later] == ["representation:phase",
                                                            "representation:pre-trained"]
-  assert all(x.endswith("its baseline trains first (unless a finished run holds the condition)")
-             for x in later)
-  assert "in all: 5 program(s) to train (25 runs), 2 more after their baseline" in text
+  assert all(x.endswith("its baseline trains first") for x in later)
+  assert "in all: 5 program(s) to train (25 runs), at most 2 more after their baseline" in text
 
 
 def test_finished_cut_off_and_checkpointless_runs_are_told_apart(tmp_path):
@@ -86,7 +90,32 @@ def test_finished_cut_off_and_checkpointless_runs_are_told_apart(tmp_path):
   # with its checkpoints the finished baseline lets stage 2 train
   _folder(tmp_path / "ck", "hopper", "default-cccc", 21, checkpoints=True)
   text = describe([SECTIONS["representation"]], ["hopper"], _settings(tmp_path / "ck"))
-  assert text.count("its baseline is finished (unless a finished run holds the condition)") == 2
+  assert text.count("its baseline is finished") == 2
+
+
+def test_a_run_cut_off_in_another_grouping_is_not_resumed(tmp_path):
+  """Hopper's baseline cut off inside a termination program (with infinite bootstrap): a
+  representation call groups the baseline alone, in another folder, so it trains afresh."""
+  _folder(tmp_path, "hopper", "default-dddd", 9, bootstrap=True)
+  text = describe([SECTIONS["representation"]], ["hopper"], _settings(tmp_path))
+  (line,) = [x for x in text.splitlines() if "[representation:baseline]" in x]
+  assert "not started (a run cut off at 9 of 21 evaluations in default-dddd" in line
+  assert "in another grouping: it trains afresh in default-" in line
+  # the termination call itself resumes it
+  text = describe([SECTIONS["termination"]], ["hopper"], _settings(tmp_path))
+  assert "cut off at 9 of 21 evaluations in default-dddd (a rerun resumes)" in text
+
+
+def test_stage_two_conditions_alone_say_their_baseline_is_left_out(tmp_path):
+  """--conditions pre-trained on an empty folder: the baseline is not called, so nothing of
+  the stage-2 condition can train in this call (the plan says so instead of failing)."""
+  text = describe([SECTIONS["representation"]], ["hopper"], _settings(tmp_path),
+                  only=("pre-trained",))
+  (line,) = [x for x in text.splitlines() if x.startswith("  after the baseline:")]
+  assert "[representation:pre-trained]" in line
+  assert line.endswith("its baseline ('baseline') is not finished and not in --conditions: it "
+                       "cannot train in this call")
+  assert "0 program(s) to train" in text
 
 
 def test_the_command_line_plan_trains_and_writes_nothing(tmp_path, capsys):
