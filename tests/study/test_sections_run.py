@@ -140,6 +140,10 @@ def test_a_section_no_call_trained_names_no_command(termination, tmp_path):
   no command trained it, instead of naming the report call or another section's command."""
   out = tmp_path / "study"
   shutil.copytree(termination, out)
+  # as the report of an older version left it: the report call recorded as the command
+  (out / "control_frequency").mkdir()
+  (out / "control_frequency" / "findings.json").write_text(json.dumps(
+      {"commands": ["python -m envdesign_jax.study control_frequency --report-only"]}))
   run_sections([SECTIONS["control_frequency"]], ["hopper"], _settings(out), "cmd report",
                train=False)
   readme = (out / "control_frequency" / "README.md").read_text()
