@@ -44,13 +44,12 @@ class Ahead:
 
   def start(self, name: str, **kwargs) -> None:
     if name not in self._jobs:
-      t0 = time.time()
-      self._jobs[name] = (t0, self._pool.submit(compile_ahead, **kwargs))
+      self._jobs[name] = self._pool.submit(compile_ahead, **kwargs)
 
   def wait(self, name: str) -> str | None:
     if name not in self._jobs:
       return None
-    t0, fut = self._jobs.pop(name)
+    fut = self._jobs.pop(name)
     waited = time.time()
     try:
       took = fut.result()

@@ -36,12 +36,11 @@ def _agent_steps(job: Job, s: Settings) -> int:
   return job.config(s.config).total_steps // repeat
 
 
-def _baseline_state(everything, called, sections, group, name_of, s: Settings) -> str:
+def _baseline_state(everything, called, sections, section: str, s: Settings) -> str:
   """Whether this call can train a stage-2 program: its section's baseline finished with its
   checkpoints (networks are read from them), finished without (results/ keeps none), not
   finished yet (then it trains first, in this call), or left out by --conditions.
   ``everything``: the robot's entries before --conditions; ``called``: the jobs it keeps."""
-  section = name_of[group[0]].split(":")[0]
   ref_name = next(sec.reference for sec in sections if sec.name == section)
   ref = next(e for e in everything if e.section == section and e.cond.name == ref_name)
   f = locate(ref.job, s.out, s.config, s.seeds)
@@ -92,15 +91,15 @@ def describe(sections, robots, s: Settings, only=None) -> str:
   for robot in dict.fromkeys(e.robot for e in entries):
     mine = [e for e in entries if e.robot == robot]
     called = {e.job for e in mine if e.job is not None}
-    name_of: dict[Job, str] = {}
-    for e in mine:                      # a job several sections share is named once
-      job = e.job if e.job is not None else _standin_job(e, s)
-      name_of.setdefault(job, f"{e.section}:{e.cond.name}")
-    stage1 = list(dict.fromkeys(e.job for e in mine if e.job is not None))
+    first = {}                          # job -> its first entry (a shared job named once)
+    for e in mine:
+      first.setdefault(e.job if e.job is not None else _standin_job(e, s), e)
+    name_of = {j: f"{e.section}:{e.cond.name}" for j, e in first.items()}
+    stage1 = [j for j, e in first.items() if e.job is not None]
     located = {j: locate(j, s.out, s.config, s.seeds) for j in stage1}
     done = [j for j in stage1 if located[j] is not None and located[j].finished]
     todo = group_jobs([j for j in stage1 if j not in done])
-    later = group_jobs(list(dict.fromkeys(_standin_job(e, s) for e in mine if e.job is None)))
+    later = group_jobs([j for j, e in first.items() if e.job is None])
     lines.append(f"{robot}: {len(todo)} program(s) to train, {len(later)} more after the "
                  f"baseline, {len(done)} condition(s) finished")
     for group in todo:
@@ -113,7 +112,7 @@ def describe(sections, robots, s: Settings, only=None) -> str:
       lines.append(f"  after the baseline: {len(group)} condition(s) x {n_seeds} seed(s), "
                    f"{_agent_steps(group[0], s)} agent steps [{_names(group, name_of)}]: "
                    + _baseline_state([e for e in planned if e.robot == robot], called,
-                                     sections, group, name_of, s))
+                                     sections, first[group[0]].section, s))
       waiting_programs += 1
     by_folder: dict[str, list[Job]] = {}
     for j in done:
