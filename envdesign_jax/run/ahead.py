@@ -1,18 +1,20 @@
-"""Compiling a run's training program ahead, while another run trains.
+"""Compiling a run's programs ahead, while another run trains.
 
 A study call trains its programs one after another, and each first compiles (about 60-90 s on
 a GPU, experiments/gpu/README.md) while the card idles. ``compile_ahead`` takes train_run's
 arguments, builds the same program and inputs (runner.program_inputs: the program is shared
-within the process, run.programs.get_program) and compiles its evaluation-period function into
-the program's cache (BatchedProgram.compile, keyed by the shapes), so the train_run that
-follows finds it compiled. ``Ahead`` runs it on one background thread: XLA compiles with the
-Python lock released, and a training run spends its time waiting on the device, so on a
-machine with cores to spare the compile costs the run in progress little. What it does not
-do: the init and step-0 evaluation programs (smaller) still compile when the run starts. On a
-GPU, XLA's autotuning times candidate kernels while the other program trains, so it may pick
-other kernels than a compile on an idle card would (a run compiled ahead is bit for bit one
-that compiled itself on the CPU: tests/run/test_ahead.py). A compile under way when the process
-ends is waited for at exit (the pool's thread), at most one compile's time.
+within the process, run.programs.get_program) and compiles its evaluation-period function,
+and the init and step-0 evaluation programs a fresh run starts with, into the program's cache
+(BatchedProgram.compile, keyed by the shapes), so the train_run that follows finds them
+compiled. ``Ahead`` runs it on one background thread: XLA compiles with the Python lock
+released, and a training run spends its time waiting on the device, so on a machine with cores
+to spare the compile costs the run in progress little. (Until 2026-12-22 the init and step-0
+evaluation programs compiled when the run started; on a CPU they take about 60 % of the period
+program's compile: Hopper 14 s + 48 s against 106 s.) On a GPU, XLA's autotuning times
+candidate kernels while the other program trains, so it may pick other kernels than a compile
+on an idle card would (a run compiled ahead is bit for bit one that compiled itself on the CPU:
+tests/run/test_ahead.py). A compile under way when the process ends is waited for at exit (the
+pool's thread), at most one compile's time.
 """
 from __future__ import annotations
 
@@ -24,12 +26,13 @@ from envdesign_jax.run.runner import program_inputs
 
 def compile_ahead(env, config, seeds=(0,), env_kwargs=None, eval_kwargs=None, conditions=None,
                   curriculum=None, representation=None, devices=None) -> float:
-  """Compiles the evaluation-period program of ``train_run(env, config, seeds, ...)`` with
-  these arguments; returns the seconds it took (0.0: it was compiled already)."""
+  """Compiles the programs of ``train_run(env, config, seeds, ...)`` with these arguments (the
+  evaluation period, init and the step-0 evaluation); returns the seconds it took (0.0: they
+  were compiled already)."""
   *_, prog, (tp, ep, ap), _, keys = program_inputs(
       env, config, seeds, env_kwargs, eval_kwargs, conditions, curriculum, representation,
       devices)
-  return prog.compile(prog.template(keys, tp), tp, ep, ap)
+  return prog.compile(prog.template(keys, tp), tp, ep, ap, keys=keys)
 
 
 class Ahead:

@@ -369,7 +369,8 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
     template = prog.template(keys, run.train_params)
     run.log(f"[{robot}] compiling the training program ({len(conditions)} condition(s) x "
             f"{len(seeds)} seed(s); on a CPU this takes from seconds to minutes)...")
-    compile_s = prog.compile(template, run.train_params, run.eval_params, run.agent_params)
+    compile_s = prog.compile(template, run.train_params, run.eval_params, run.agent_params,
+                             keys=keys if restored is None else None)   # fresh: + init, eval
     how = (f"in {compile_s:.1f} s" if compile_s else
            "already (compiled ahead, or by an earlier run in this process)")
     run.log(f"[{robot}] training program compiled {how} ({len(conditions)} "

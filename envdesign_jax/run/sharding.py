@@ -135,7 +135,8 @@ class BatchedProgram:
     if self.n_devices > 1:
       keys = self.place(keys, NamedSharding(self.mesh, P(self.AXIS)))
       tp = self.place(tp, self.replicated)
-    return self._init(keys, tp)
+    f = self._compiled.get(("init", self._signature((keys, tp))), self._init)
+    return f(keys, tp)
 
   def _lay_out_empty(self, state):
     """``state`` with its zero-size leaves (MJX data has some) laid out as the program expects:
@@ -164,13 +165,34 @@ class BatchedProgram:
     return (jax.tree.map(shape(self.run_sharding), state),
             *(jax.tree.map(shape(self.replicated), t) for t in (tp, ep, ap)))
 
-  def compile(self, state, tp, ep, ap) -> float:
-    sig = self._signature((state, tp, ep, ap))
-    if sig in self._compiled:
+  def _lower_keys(self, keys):
+    if self.n_devices == 1:
+      return keys
+    return jax.ShapeDtypeStruct(keys.shape, keys.dtype,
+                                sharding=NamedSharding(self.mesh, P(self.AXIS)))
+
+  def compile(self, state, tp, ep, ap, keys=None) -> float:
+    """Compiles the evaluation-period program for ``state`` (a template: shapes suffice) and
+    these params into the program's cache; with ``keys`` (the run's [S] keys) also the programs
+    a fresh run starts with, init and the step-0 evaluation. Returns the seconds it took (0.0:
+    all of them were compiled already); ``init`` and ``period`` then use what is cached."""
+    jobs = [(self._signature((state, tp, ep, ap)), "period")]
+    if keys is not None:
+      jobs += [(("init", self._signature((keys, tp))), "init"),
+               (("evaluate", self._signature((state, ep))), "evaluate")]
+    todo = [(sig, what) for sig, what in jobs if sig not in self._compiled]
+    if not todo:
       return 0.0
     t = time.time()
-    state, tp, ep, ap = self._lower_args(state, tp, ep, ap)
-    self._compiled[sig] = self._period.lower(state, jnp.int32(0), tp, ep, ap).compile()
+    lstate, ltp, lep, lap = self._lower_args(state, tp, ep, ap)
+    for sig, what in todo:
+      if what == "period":
+        lowered = self._period.lower(lstate, jnp.int32(0), ltp, lep, lap)
+      elif what == "init":
+        lowered = self._init.lower(self._lower_keys(keys), ltp)
+      else:
+        lowered = self._evaluate.lower(lstate, lep)
+      self._compiled[sig] = lowered.compile()
     return time.time() - t
 
   def period(self, state, period: int, tp, ep, ap):
@@ -179,7 +201,8 @@ class BatchedProgram:
     one host JAX moves them to the mesh itself."""
     state = self._lay_out_empty(state)
     if period < 0:
-      return self._evaluate(state, ep)
+      f = self._compiled.get(("evaluate", self._signature((state, ep))), self._evaluate)
+      return f(state, ep)
     f = self._compiled.get(self._signature((state, tp, ep, ap)), self._period)
     return f(state, jnp.int32(period), tp, ep, ap)
 

@@ -49,10 +49,18 @@ def test_a_run_compiled_ahead_trains_as_one_that_compiled_itself(tmp_path):
   t.join()
   assert took[0] > 0
   assert run_ahead.compile_ahead(env, cfg, **kw) == 0.0      # compiled once
+  # the init and step-0 evaluation programs were compiled ahead too: the run never reaches the
+  # jitted functions, which would compile them now
+  _, prog = programs.get_program(env, None, cfg)
+
+  def not_here(*_):
+    raise AssertionError("compiled at the run's start, not ahead")
+  prog._init = prog._evaluate = prog._period = not_here
   logs = []
   got = train_run(env, cfg, run_dir=str(tmp_path / "early"), **{**RUN_KW, "log": logs.append})
   assert _timing(tmp_path / "early")["compile_s"] == 0.0
   assert any("training program compiled already (compiled ahead" in x for x in logs)
+  _forget(cfg)                                # the patched program serves no other run
   pd.testing.assert_frame_equal(ref.curves, got.curves)     # bit for bit (on the CPU)
 
 
