@@ -65,6 +65,12 @@ class EnvParams:
   phase_period:   T (seconds) of the phase variable phi = 2 pi t / T (config.phase), t the
                   episode time; estimate T from a trained controller with
                   ``observation.estimate_period``.
+  contact_flags:  1 = the foot contact flags are observed (config.contacts), 0 = they read 0:
+                  "contacts removed" as a traced switch, so that runs with and without them
+                  share a program. The physics, reward and endings still see the real contacts;
+                  TD3 sizes the first layers' init to the inputs a run observes
+                  (td3.networks.Networks.init), so a run at 0 trains as one on an env without
+                  the flags (config.contacts=False).
   """
 
   torque_scale: jax.Array = 1.0
@@ -74,6 +80,7 @@ class EnvParams:
   pd_kp: jax.Array = 5.0
   pd_kd: jax.Array = 0.5
   phase_period: jax.Array = 1.0
+  contact_flags: jax.Array = 1.0
 
 
 PARAM_RANGES = {
@@ -84,6 +91,7 @@ PARAM_RANGES = {
     "pd_kp": (0.0, math.inf, "a finite number >= 0"),
     "pd_kd": (0.0, math.inf, "a finite number >= 0"),
     "phase_period": (0.0, math.inf, "a finite number > 0 (seconds)"),
+    "contact_flags": (0.0, 1.0, "0 or 1 (a switch)"),
 }
 
 
@@ -105,6 +113,8 @@ def check_values(values: dict, what: str = "env factor") -> None:
     ok = bool(np.all(np.isfinite(a))) and bool(np.all(a >= lo)) and bool(np.all(a <= hi))
     if name in ("torque_scale", "phase_period"):
       ok = ok and bool(np.all(a > 0))
+    if name == "contact_flags":
+      ok = ok and bool(np.all((a == 0) | (a == 1)))
     if not ok:
       shown = v if isinstance(v, (int, float, str)) else a.tolist()
       raise ValueError(f"{name} must be {allowed}, got {shown!r}")

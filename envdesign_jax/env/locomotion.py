@@ -91,6 +91,15 @@ class LocomotionEnv(BraxFace):
     return self.spec.action_size
 
   @property
+  def contact_slice(self) -> slice | None:
+    """Where the foot contact flags are in the observation (None without them): the entries
+    that params.contact_flags = 0 zeroes."""
+    if not self.config.contacts:
+      return None
+    start = 8 + 2 * self.spec.action_size
+    return slice(start, start + len(self.spec.feet))
+
+  @property
   def default_params(self) -> EnvParams:
     """The params this env was made with (the originals' values unless factors were given)."""
     return self.params
@@ -126,7 +135,8 @@ class LocomotionEnv(BraxFace):
       extra.append(self.joint_xyz(data_lag, r.torso_xyz))
     if self.config.phase:
       extra.append(observation.phase_features(t, self.control_dt, params.phase_period))
-    return observation.assemble(more, r.joints, feet_contact if self.config.contacts else None,
+    feet = feet_contact * params.contact_flags if self.config.contacts else None
+    return observation.assemble(more, r.joints, feet,
                                 jnp.concatenate(extra) if extra else None)
 
   def state_from_data(self, params: EnvParams, data, key, initial_z=None, feet_contact=None,
@@ -275,8 +285,8 @@ def make(robot: str, **factors) -> LocomotionEnv:
   Static options (EnvConfig): episode_length, contacts, joint_positions, phase, control,
   substeps, action_repeat.
   Traced options (EnvParams): torque_scale, init_noise, kappa, survival_bonus (default: the
-  robot's own alive value, 2 for Humanoid, else 1), pd_kp, pd_kd, phase_period. Unknown names
-  raise a ValueError.
+  robot's own alive value, 2 for Humanoid, else 1), pd_kp, pd_kd, phase_period, contact_flags.
+  Unknown names raise a ValueError.
   """
   spec = get_robot(robot)
   unknown = set(factors) - _CONFIG_FIELDS - _PARAM_FIELDS

@@ -81,7 +81,7 @@ def _representation(robot, budget):
   if robot in ("humanoid", "walker2d"):
     conds.append(Condition("joint positions", {"joint_positions": True}))
   if robot in ("ant", "halfcheetah", "hopper", "walker2d"):
-    conds.append(Condition("no contacts", {"contacts": False}))
+    conds.append(Condition("no contacts", {"contact_flags": 0.0}))   # traced: beside baseline
     conds.append(Condition("pre-trained", representation=BASELINE))
   return conds
 
@@ -130,8 +130,9 @@ SECTIONS = {s.name: s for s in (
             _representation,
             "phase (sin, cos of 2 pi t / T fed to every layer, T estimated from the trained "
             "baseline's gait; Hopper, HalfCheetah), Cartesian joint positions appended "
-            "(Humanoid, Walker2D), contact flags removed, and the trained baseline actor without "
-            "its output layer, frozen, as the state of a new run"),
+            "(Humanoid, Walker2D), contact flags removed (read as 0, the networks sized to the "
+            "rest: contact_flags = 0, trained beside the baseline), and the trained baseline "
+            "actor without its output layer, frozen, as the state of a new run"),
     Section("control_frequency", "Control frequency", ALL_ROBOTS, "AR=1", _control_frequency,
             "each action held for AR env steps (one gradient step per agent step); the budget "
             "is counted in env steps"),

@@ -32,8 +32,9 @@ class AgentState:
   n_updates: jax.Array
 
 
-def init_agent(nets: Networks, key) -> AgentState:
-  actor, critic = nets.init(key)
+def init_agent(nets: Networks, key, input_keep=None) -> AgentState:
+  """A fresh agent: networks (``input_keep``: Networks.init's), targets, Adam states."""
+  actor, critic = nets.init(key, input_keep)
   copy = lambda t: jax.tree.map(jnp.array, t)
   return AgentState(actor=actor, critic=critic, actor_target=copy(actor),
                     critic_target=copy(critic), actor_opt=_adam.init(actor),

@@ -55,6 +55,15 @@ class MLP(nn.Module):
     return Dense(self.out_size)(_cat(x, extra))
 
 
+def _mask_first(params, keep):
+  """``params`` of an MLP with its first layer's input rows multiplied by ``keep`` [fan_in] and
+  that layer rescaled from U(+-1/sqrt(fan_in)) to U(+-1/sqrt(sum(keep)))."""
+  first = params["params"]["Dense_0"]
+  scale = jnp.sqrt(keep.shape[0] / jnp.sum(keep))
+  first = {"kernel": first["kernel"] * keep[:, None] * scale, "bias": first["bias"] * scale}
+  return {**params, "params": {**params["params"], "Dense_0": first}}
+
+
 class Networks:
   """The actor and twin critics of one config (static; holds no parameters).
 
@@ -82,13 +91,29 @@ class Networks:
       x = self.representation(x)
     return x, extra
 
-  def init(self, key):
+  def init(self, key, input_keep=None):
+    """(actor, critic) parameters. ``input_keep`` [input size] (0/1, may be traced; no
+    representation) marks the first-layer inputs a run observes: the rows of the masked ones are
+    zeroed, and each first layer's weights and bias are scaled by sqrt(fan_in / fan_in kept),
+    so that they are drawn from U(+-1/sqrt(fan_in kept)), as in a network without those inputs.
+    Inputs that always read 0 then get no gradient, so the run trains as one without them."""
     ka, k1, k2 = jax.random.split(key, 3)
     x, extra = self.features(jnp.zeros((1, self.obs_size), jnp.float32))
     a = jnp.zeros((1, self.action_size), jnp.float32)
     actor = self.actor_net.init(ka, x, extra)
     xa = jnp.concatenate([x, a], axis=-1)
     critic = {"q1": self.critic_net.init(k1, xa, extra), "q2": self.critic_net.init(k2, xa, extra)}
+    if input_keep is None:
+      return actor, critic
+    if self.representation is not None:
+      raise ValueError("input_keep masks observation inputs, which a representation replaces")
+    keep = jnp.asarray(input_keep, jnp.float32)
+    if keep.shape != (x.shape[-1],):
+      raise ValueError(f"input_keep must have shape ({x.shape[-1]},), got {keep.shape}")
+    ones = lambda n: jnp.ones((n,), jnp.float32)
+    actor = _mask_first(actor, jnp.concatenate([keep, ones(self.extra_dims)]))
+    row = jnp.concatenate([keep, ones(self.action_size + self.extra_dims)])
+    critic = {k: _mask_first(v, row) for k, v in critic.items()}
     return actor, critic
 
   def actor(self, params, obs):

@@ -132,11 +132,20 @@ class TD3:
     tp = self._params_at(self.train_params if train_params is None else train_params, 0)
     k_net, k_env, k_run, k_eval = jax.random.split(key, 4)
     return RunnerState(
-        agent=init_agent(self.nets, k_net),
+        agent=init_agent(self.nets, k_net, self._input_keep(tp)),
         buffer=buffer_lib.init(self.capacity, self.env.observation_size, self.env.action_size),
         env_state=self.env.reset_state(tp, k_env), key=k_run, eval_key=k_eval,
         ep_return=jnp.zeros((), jnp.float32), agent_steps=jnp.zeros((), jnp.int32),
         stats=_zero_stats())
+
+  def _input_keep(self, tp):
+    """The first-layer inputs a run observes (Networks.init's input_keep): where the env can
+    switch its contact flags off (params.contact_flags), 0 on them when off; None otherwise."""
+    where = getattr(self.env, "contact_slice", None)
+    if where is None or self.nets.representation is not None or not hasattr(tp, "contact_flags"):
+      return None
+    n_in = self.env.observation_size - self.nets.extra_dims
+    return jnp.ones((n_in,), jnp.float32).at[where].set(tp.contact_flags)
 
   def policy(self, agent: AgentState):
     """The deterministic policy obs [obs] -> action [act] of ``agent``."""

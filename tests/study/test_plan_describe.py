@@ -21,15 +21,17 @@ def _settings(out) -> Settings:
   return Settings(CONFIG, SEEDS, str(out), log=None)
 
 
-def _folder(out, robot, name, n_evals, checkpoints=False, bootstrap=False):
+def _folder(out, robot, name, n_evals, checkpoints=False, bootstrap=False, no_contacts=False):
   """The default (reference) run of ``robot`` with ``n_evals`` evaluations of each seed (with
   ``bootstrap``, grouped with the infinite-bootstrap condition, as the termination section
-  trains it)."""
+  trains it; with ``no_contacts``, with the contacts-off condition, as representation does)."""
   job = make_job(robot, SECTIONS["termination"].conditions(robot, BUDGET)[0], CONFIG)
   d = os.path.join(out, "runs", robot, name)
   os.makedirs(os.path.join(d, "checkpoints") if checkpoints else d)
-  conds = [{}] + ([{"infinite_bootstrap": 1.0}] if bootstrap else [])
-  labels = ["default"] + (["infinite_bootstrap=1.0"] if bootstrap else [])
+  conds = ([{}] + ([{"infinite_bootstrap": 1.0}] if bootstrap else [])
+           + ([{"contact_flags": 0.0}] if no_contacts else []))
+  labels = (["default"] + (["infinite_bootstrap=1.0"] if bootstrap else [])
+            + (["contact_flags=0.0"] if no_contacts else []))
   with open(os.path.join(d, "config.json"), "w") as f:
     json.dump({**job.record(CONFIG, SEEDS), "conditions": conds}, f)
   with open(os.path.join(d, "curves.csv"), "w") as f:
@@ -55,37 +57,41 @@ def test_one_program_holds_every_condition_of_one_static_config(tmp_path):
 
 
 def test_static_configs_are_programs_of_their_own(tmp_path):
-  """Hopper's representation + control_frequency: the baseline (= AR=1), no contacts and AR 2,
-  3, 4 are five programs; phase and pre-trained wait on the baseline. AR = 3's agent steps by
+  """Hopper's representation + control_frequency: the baseline (= AR=1) with no contacts (a
+  traced switch, params.contact_flags) and AR 2, 3, 4 are four programs; phase and pre-trained
+  wait on the baseline. AR = 3's agent steps by
   hand: eval_every 5000 rounds down to 4998 (a multiple of 3 x policy_freq 2), 20 periods of it
   = 99960 env steps = 33320 agent steps."""
   text = describe([SECTIONS["representation"], SECTIONS["control_frequency"]], ["hopper"],
                   _settings(tmp_path))
   train = [x for x in text.splitlines() if x.startswith("  train:")]
-  assert len(train) == 5
+  assert len(train) == 4
   assert any("50000 agent steps [control_frequency:AR=2]" in x for x in train)
   assert any("33320 agent steps [control_frequency:AR=3]" in x for x in train)
   assert any("25000 agent steps [control_frequency:AR=4]" in x for x in train)
-  assert any("[representation:baseline]" in x for x in train)    # AR=1 is the same job
+  # AR=1 is the same job as the baseline; no contacts trains beside it
+  assert any("10 runs, 100000 agent steps [representation:baseline, representation:no contacts]"
+             in x for x in train)
   later = [x for x in text.splitlines() if x.startswith("  after the baseline:")]
   assert [x.split("[")[1].split("]")[0] for x in later] == ["representation:phase",
                                                            "representation:pre-trained"]
   assert all(x.endswith("its baseline trains first") for x in later)
-  assert "in all: 5 program(s) to train (25 runs), at most 2 more after their baseline" in text
+  assert "in all: 4 program(s) to train (25 runs), at most 2 more after their baseline" in text
 
 
 def test_finished_cut_off_and_checkpointless_runs_are_told_apart(tmp_path):
   """A finished Hopper baseline without checkpoints (as results/ keeps it): stage 2 cannot train
   there; a Walker2D baseline cut off at 9 of 21 evaluations is a program to train again."""
   _folder(tmp_path, "hopper", "default-aaaa", 21)
-  _folder(tmp_path, "walker2d", "default-bbbb", 9)
+  _folder(tmp_path, "walker2d", "default-bbbb", 9, no_contacts=True)
   text = describe([SECTIONS["representation"]], ["hopper", "walker2d"], _settings(tmp_path))
   lines = text.splitlines()
   assert "  finished in default-aaaa: [representation:baseline]" in lines
   hopper_later = [x for x in lines if x.startswith("  after the baseline:")][:2]
   assert all("cannot train here: its baseline's folder default-aaaa keeps no checkpoint" in x
              for x in hopper_later)
-  (cut,) = [x for x in lines if "[representation:baseline]" in x and x.startswith("  train:")]
+  (cut,) = [x for x in lines if "[representation:baseline, representation:no contacts]" in x
+            and x.startswith("  train:")]
   assert cut.endswith("cut off at 9 of 21 evaluations in default-bbbb (a rerun resumes)")
   # with its checkpoints the finished baseline lets stage 2 train
   _folder(tmp_path / "ck", "hopper", "default-cccc", 21, checkpoints=True)
@@ -95,10 +101,12 @@ def test_finished_cut_off_and_checkpointless_runs_are_told_apart(tmp_path):
 
 def test_a_run_cut_off_in_another_grouping_is_not_resumed(tmp_path):
   """Hopper's baseline cut off inside a termination program (with infinite bootstrap): a
-  representation call groups the baseline alone, in another folder, so it trains afresh."""
+  representation call groups the baseline with no contacts, in another folder, so it trains
+  afresh."""
   _folder(tmp_path, "hopper", "default-dddd", 9, bootstrap=True)
   text = describe([SECTIONS["representation"]], ["hopper"], _settings(tmp_path))
-  (line,) = [x for x in text.splitlines() if "[representation:baseline]" in x]
+  (line,) = [x for x in text.splitlines()
+             if "[representation:baseline, representation:no contacts]" in x]
   assert "not started (a run cut off at 9 of 21 evaluations in default-dddd" in line
   assert "in another grouping: it trains afresh in default-" in line
   # the termination call itself resumes it
