@@ -59,7 +59,8 @@ def _mask_first(params, keep):
   """``params`` of an MLP with its first layer's input rows multiplied by ``keep`` [fan_in] and
   that layer rescaled from U(+-1/sqrt(fan_in)) to U(+-1/sqrt(sum(keep)))."""
   first = params["params"]["Dense_0"]
-  scale = jnp.sqrt(keep.shape[0] / jnp.sum(keep))
+  kept = jnp.sum(keep)     # all kept: exactly 1, whatever a backend's division and square root
+  scale = jnp.where(kept == keep.shape[0], 1.0, jnp.sqrt(keep.shape[0] / kept))
   first = {"kernel": first["kernel"] * keep[:, None] * scale, "bias": first["bias"] * scale}
   return {**params, "params": {**params["params"], "Dense_0": first}}
 

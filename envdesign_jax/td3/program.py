@@ -145,6 +145,11 @@ class TD3:
     if where is None or self.nets.representation is not None or not hasattr(tp, "contact_flags"):
       return None
     n_in = self.env.observation_size - self.nets.extra_dims
+    if where.stop > n_in:
+      raise ValueError(f"extra_dims ({self.nets.extra_dims}) takes the observation's contact "
+                       f"flags (entries {where.start}-{where.stop - 1} of "
+                       f"{self.env.observation_size}) as extra inputs; extra_dims must name only "
+                       "entries appended after them (the phase)")
     return jnp.ones((n_in,), jnp.float32).at[where].set(tp.contact_flags)
 
   def policy(self, agent: AgentState):

@@ -161,3 +161,12 @@ def test_td3_init_masks_the_contact_inputs_of_a_run_without_them_and_no_others()
                on.agent.actor, plain.actor)
   jax.tree.map(lambda a, b: np.testing.assert_array_equal(np.asarray(a), np.asarray(b)),
                on.agent.critic, plain.critic)
+
+
+def test_extra_inputs_that_would_take_the_contact_flags_are_refused():
+  env = E.make("hopper")           # no phase: its last entry is the contact flag
+  cfg = TD3Config(total_steps=2000, start_steps=1000, eval_every=1000, hidden_sizes=(16, 16),
+                  extra_dims=2)
+  with pytest.raises(ValueError, match=r"extra_dims \(2\) takes the observation's contact flags"):
+    TD3(cfg, env).init(jax.random.PRNGKey(0), env.default_params)
+
