@@ -130,12 +130,18 @@ def load_policy(path: str, condition: int | str = 0, seed: int | None = None):
   i, j = _index(info, condition, seed)
   actor = jax.tree.map(lambda x: x[i, j], params)
   info = {**info, "condition_index": i, "seed": info["seeds"][j],
-          "eval_factors": info["conditions"][i]["eval_factors"]}
+          "eval_factors": info["conditions"][i]["eval_factors"],
+          "action_repeat": info["conditions"][i].get("action_repeat")}
   return jax.jit(lambda obs: nets.actor(actor, obs)), info
 
 
 def policy_env(info: dict, **factors):
   """(env, params) the policy was tested on: ``envdesign_jax.make(robot, **env_kwargs)`` and its
-  params with the condition's test-env factors (``factors`` overriding them)."""
-  env = env_lib.make(info["robot"], **info["env_kwargs"])
+  params with the condition's test-env factors (``factors`` overriding them); the env holds
+  each action for the condition's action_repeat (a run of a held program acted every
+  ``repeat`` env steps on an env of action_repeat 1)."""
+  kwargs = dict(info["env_kwargs"])
+  if info.get("action_repeat") and info["action_repeat"] != kwargs.get("action_repeat", 1):
+    kwargs["action_repeat"] = int(info["action_repeat"])
+  env = env_lib.make(info["robot"], **kwargs)
   return env, with_values(env.default_params, **{**info["eval_factors"], **factors})

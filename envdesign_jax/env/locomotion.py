@@ -188,18 +188,33 @@ class LocomotionEnv(BraxFace):
     if k == 1:
       return self._env_step(params, state, action)
 
-    def body(carry, _):
-      s, total, ended = carry
-      s2 = self._env_step(params, s, action)
-      s = jax.tree.map(lambda a, b: jnp.where(ended, a, b), s, s2)
-      total = jax.tree.map(lambda t, x: t + jnp.where(ended, 0.0, x), total, s2.info)
-      ended = ended | ((s.terminated + s.truncated) > 0)
-      return (s, total, ended), None
+    def body(c, _):
+      s, hold = c
+      return self.hold_step(params, s, action, hold), None
 
-    zero_info = jax.tree.map(jnp.zeros_like, state.info)
-    (s, total, _), _ = jax.lax.scan(body, (state, zero_info, jnp.asarray(False)), None, length=k)
+    (s, hold), _ = jax.lax.scan(body, (state, self.hold_begin(state)), None, length=k)
+    return self.hold_end(s, hold)
+
+  # ---- a held action, one env step at a time (step_state's repeat; td3.repeat steps it) ----
+  def hold_begin(self, state: EnvState):
+    """The carry of an action held from ``state``: (per-term reward totals, ended)."""
+    return jax.tree.map(jnp.zeros_like, state.info), jnp.asarray(False)
+
+  def hold_step(self, params: EnvParams, state: EnvState, action, hold):
+    """One env step of a held action: an ending inside the hold freezes the state there and
+    adds nothing more to the totals. Returns (state, hold)."""
+    total, ended = hold
+    s2 = self._env_step(params, state, jnp.asarray(action, jnp.float32))
+    s = jax.tree.map(lambda a, b: jnp.where(ended, a, b), state, s2)
+    total = jax.tree.map(lambda t, x: t + jnp.where(ended, 0.0, x), total, s2.info)
+    return s, (total, ended | ((s.terminated + s.truncated) > 0))
+
+  def hold_end(self, state: EnvState, hold) -> EnvState:
+    """The state at the hold's end with its reward and reward terms summed over the hold."""
+    total = dict(hold[0])
     total["nonfinite_action"] = jnp.minimum(total["nonfinite_action"], 1.0)
-    return s.replace(reward=sum(total[t] for t in reward.TERMS).astype(jnp.float32), info=total)
+    return state.replace(reward=sum(total[t] for t in reward.TERMS).astype(jnp.float32),
+                         info=total)
 
   def physics(self, params: EnvParams, data, action):
     """``substeps`` mjx.steps of a finite action under config.control. Returns (the data as the

@@ -59,13 +59,20 @@ def evaluate_run(run_dir: str, n_episodes: int = 10, seed: int = 12345, step: in
   one row per test episode instead: condition, seed, episode, return, length."""
   env, nets, actor, eval_params, max_steps, record = _policies(run_dir, step, env, factors)
   conditions = record["conditions"]
+  td3 = record["td3"]
+  held = int(td3.get("max_repeat", 0)) >= 1        # each condition acts every `repeat` steps
+  repeats = jnp.asarray([float(c.get("repeat", td3.get("repeat", 1))) for c in conditions])
+  env_steps = (int(env.episode_length) if td3["eval_max_steps"] is None
+               else td3["eval_max_steps"] * max(1, int(td3.get("max_repeat", 0))))
 
-  def one(actor, params, key):
+  def one(actor, params, key, k):
+    extra = {"repeat": k, "max_env_steps": env_steps} if held else {}
     return run_episodes(env, params, functools.partial(nets.actor, actor), key, n_episodes,
-                        max_steps)
+                        max_steps, **extra)
 
-  f = jax.jit(jax.vmap(jax.vmap(one, in_axes=(0, None, 0)), in_axes=(0, 0, None)))
-  ret, length = jax.device_get(f(actor, eval_params, start_keys(seed, record["seeds"])))
+  f = jax.jit(jax.vmap(jax.vmap(one, in_axes=(0, None, 0, None)), in_axes=(0, 0, None, 0)))
+  ret, length = jax.device_get(f(actor, eval_params, start_keys(seed, record["seeds"]),
+                                 repeats))
   rows = []
   for i, c in enumerate(conditions):
     for j, s in enumerate(record["seeds"]):

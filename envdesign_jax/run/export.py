@@ -37,9 +37,14 @@ def export_policy(run_dir: str, actor, record: dict, env, env_steps: int) -> str
   _, eval_params, _ = condition_params(env, TD3Config.from_dict(td3), record["eval_kwargs"],
                                        record["conditions"])
   names = [f.name for f in dataclasses.fields(eval_params)]
+  # a held program's runs act every `repeat` env steps (td3.repeat): replay them in an env of
+  # that action_repeat (policy.policy_env)
+  held = int(td3.get("max_repeat", 0)) >= 1
   conditions = [{"label": condition_label(c), "condition": c,
                  "eval_factors": {k: float(np.asarray(getattr(eval_params, k))[i])
-                                  for k in names}}
+                                  for k in names},
+                 "action_repeat": (int(round(float(c.get("repeat", td3.get("repeat", 1)))))
+                                   if held else int(env.action_repeat))}
                 for i, c in enumerate(record["conditions"])]
   info = {"format": policy_lib.FORMAT, "robot": record["robot"],
           "env_kwargs": record["env_kwargs"], "env_steps": int(env_steps),

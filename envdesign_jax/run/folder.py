@@ -17,6 +17,7 @@ import socket
 import jax
 
 from envdesign_jax.run.representation import same_actor
+from envdesign_jax.td3.config import TD3Config
 
 # what must match for a command to write into a folder that holds a run
 IDENTITY_KEYS = ("robot", "td3", "seeds", "env_kwargs", "eval_kwargs", "conditions",
@@ -31,8 +32,21 @@ def norm(x):
   return json.loads(json.dumps(x))
 
 
+_TD3_DEFAULTS = norm(TD3Config().to_dict())
+
+
+def _td3_filled(td3):
+  """A record's TD3 settings with the fields added since it was written at their defaults
+  (which are what those runs did: a new field's default keeps the old program)."""
+  if not isinstance(td3, dict):
+    return td3
+  return {**{k: v for k, v in _TD3_DEFAULTS.items() if k not in td3}, **td3}
+
+
 def _differs(old: dict, record: dict, key: str) -> bool:
   a, b = (norm(r.get(key, _MISSING.get(key))) for r in (old, record))
+  if key == "td3":
+    a, b = _td3_filled(a), _td3_filled(b)
   # a representation by the actor it names, wherever its folder lay (run.representation)
   return not same_actor(a, b) if key == "representation" else a != b
 

@@ -375,7 +375,7 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
            "already (compiled ahead, or by an earlier run in this process)")
     run.log(f"[{robot}] training program compiled {how} ({len(conditions)} "
             f"condition(s) x {len(seeds)} seed(s), {run.td3.n_periods} evaluation periods of "
-            f"{run.td3.period_steps} agent steps)")
+            f"{run.td3.period_steps} {'env' if run.td3.held else 'agent'} steps)")
     state, done, rows = restored if restored is not None else _start(run)
 
     run_t0, cpu_t0 = time.time(), run_info.cpu_times()

@@ -51,7 +51,7 @@ class BatchedProgram:
     init = jax.vmap(jax.vmap(td3.init, in_axes=(0, None)), in_axes=(None, 0))
     period = jax.vmap(jax.vmap(td3.run_period, in_axes=(0, None, None, None, None)),
                       in_axes=(0, None, 0, 0, 0))
-    evaluate = jax.vmap(jax.vmap(td3.evaluate, in_axes=(0, None)), in_axes=(0, 0))
+    evaluate = jax.vmap(jax.vmap(td3.evaluate, in_axes=(0, None, None)), in_axes=(0, 0, 0))
     self._init_unsharded = init
     runs = P(None, self.AXIS)                      # [condition, seed, ...]: seeds split
     self.run_sharding = NamedSharding(self.mesh, runs)
@@ -62,7 +62,7 @@ class BatchedProgram:
                            check_vma=False)
       period = jax.shard_map(period, mesh=self.mesh, in_specs=(runs, P(), P(), P(), P()),
                              out_specs=(runs, runs), check_vma=False)
-      evaluate = jax.shard_map(evaluate, mesh=self.mesh, in_specs=(runs, P()),
+      evaluate = jax.shard_map(evaluate, mesh=self.mesh, in_specs=(runs, P(), P()),
                                out_specs=(runs, runs), check_vma=False)
     self._init = jax.jit(init)
     self._evaluate = jax.jit(evaluate, donate_argnums=0)
@@ -179,7 +179,7 @@ class BatchedProgram:
     jobs = [(self._signature((state, tp, ep, ap)), "period")]
     if keys is not None:
       jobs += [(("init", self._signature((keys, tp))), "init"),
-               (("evaluate", self._signature((state, ep))), "evaluate")]
+               (("evaluate", self._signature((state, ep, ap))), "evaluate")]
     todo = [(sig, what) for sig, what in jobs if sig not in self._compiled]
     if not todo:
       return 0.0
@@ -191,7 +191,7 @@ class BatchedProgram:
       elif what == "init":
         lowered = self._init.lower(self._lower_keys(keys), ltp)
       else:
-        lowered = self._evaluate.lower(lstate, lep)
+        lowered = self._evaluate.lower(lstate, lep, lap)
       self._compiled[sig] = lowered.compile()
     return time.time() - t
 
@@ -201,8 +201,8 @@ class BatchedProgram:
     one host JAX moves them to the mesh itself."""
     state = self._lay_out_empty(state)
     if period < 0:
-      f = self._compiled.get(("evaluate", self._signature((state, ep))), self._evaluate)
-      return f(state, ep)
+      f = self._compiled.get(("evaluate", self._signature((state, ep, ap))), self._evaluate)
+      return f(state, ep, ap)
     f = self._compiled.get(self._signature((state, tp, ep, ap)), self._period)
     return f(state, jnp.int32(period), tp, ep, ap)
 

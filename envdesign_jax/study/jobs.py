@@ -123,6 +123,25 @@ def make_job(robot: str, cond: Condition, base: TD3Config) -> Job:
              tuple(sorted(traced.items())), cond.representation)
 
 
+def static_form(job: Job, base: TD3Config) -> Job | None:
+  """A held job (max_repeat: its repeat traced, td3.repeat) as the static program trains the
+  same condition: an env of action_repeat = its repeat, the step counts fitted to it
+  (fit_to_repeat). Runs trained that way, before the held program existed, are found for it
+  (locate) and not trained again. None for a job that is not held."""
+  agent = dict(job.static_agent)
+  if "max_repeat" not in agent:
+    return None
+  del agent["max_repeat"]
+  traced = dict(job.traced)
+  k = int(traced.pop("repeat", 1))
+  env = dict(job.static_env)
+  if k > 1:
+    env["action_repeat"] = k
+    agent.update(fit_to_repeat(dataclasses.replace(base, **agent), k))
+  return Job(job.robot, tuple(sorted(env.items())), tuple(sorted(agent.items())),
+             tuple(sorted(traced.items())), job.representation)
+
+
 def group_jobs(jobs) -> list[list[Job]]:
   """Jobs split into programs: run.sweep's grouping of their options (one static config per
   group), with the representation (which shapes the program too) and the robot apart; order of
@@ -173,8 +192,16 @@ class Folder:
       return False
     return dict(job.traced) in norm(self.record["conditions"])
 
+  def traced_of(self, job: Job) -> dict:
+    """The condition that stands for ``job`` here: its own, or, in a folder of its static
+    form (static_form: a held job's repeat is then the env's action_repeat), that form's."""
+    own, conds = dict(job.traced), norm(self.record["conditions"])
+    if own in conds or "repeat" not in own:
+      return own
+    return {k: v for k, v in own.items() if k != "repeat"}
+
   def condition_index(self, job: Job) -> int:
-    return norm(self.record["conditions"]).index(dict(job.traced))
+    return norm(self.record["conditions"]).index(self.traced_of(job))
 
 
 _READ: dict = {}
@@ -218,8 +245,10 @@ def scan(out: str, robot: str) -> list[Folder]:
 
 
 def locate(job: Job, out: str, base: TD3Config, seeds) -> Folder | None:
-  """The folder holding ``job`` (a finished one if any, else the furthest along), or None."""
-  found = [f for f in scan(out, job.robot) if f.holds(job, base, seeds)]
+  """The folder holding ``job`` (a finished one if any, else the furthest along), or None; a
+  held job is also found in a folder of its static form (static_form)."""
+  forms = [job] + [f for f in [static_form(job, base)] if f is not None]
+  found = [f for f in scan(out, job.robot) if any(f.holds(j, base, seeds) for j in forms)]
   return max(found, key=lambda f: (f.finished, f.n_evals)) if found else None
 
 
@@ -227,4 +256,5 @@ def job_curves(job: Job, folder: Folder) -> pd.DataFrame:
   """The curves rows of ``job`` in ``folder`` (its condition column as train_run wrote it)."""
   if folder.curves is None or folder.n_evals == 0:
     return pd.DataFrame()
-  return folder.curves[folder.curves["condition"].astype(str) == condition_label(dict(job.traced))]
+  label = condition_label(folder.traced_of(job))
+  return folder.curves[folder.curves["condition"].astype(str) == label]

@@ -31,9 +31,13 @@ def _standin_job(e, s: Settings) -> Job:
                   s.config)
 
 
-def _agent_steps(job: Job, s: Settings) -> int:
-  repeat = int(dict(job.static_env).get("action_repeat", 1))
-  return job.config(s.config).total_steps // repeat
+def _steps(job: Job, s: Settings) -> str:
+  """A program's training steps: agent steps, or env steps where the program holds each run's
+  actions itself (max_repeat: the runs' repeats differ, td3.repeat)."""
+  cfg = job.config(s.config)
+  if cfg.max_repeat:
+    return f"{cfg.total_steps} env steps (each run acting every AR of them)"
+  return f"{cfg.total_steps // int(dict(job.static_env).get('action_repeat', 1))} agent steps"
 
 
 def _baseline_state(everything, called, sections, section: str, s: Settings) -> str:
@@ -105,12 +109,12 @@ def describe(sections, robots, s: Settings, only=None) -> str:
     for group in todo:
       state = _todo_state(group, located, s)
       lines.append(f"  train: {len(group)} condition(s) x {n_seeds} seed(s) = "
-                   f"{len(group) * n_seeds} runs, {_agent_steps(group[0], s)} agent steps "
+                   f"{len(group) * n_seeds} runs, {_steps(group[0], s)} "
                    f"[{_names(group, name_of)}]: {state}")
       todo_programs, todo_runs = todo_programs + 1, todo_runs + len(group) * n_seeds
     for group in later:
       lines.append(f"  after the baseline: {len(group)} condition(s) x {n_seeds} seed(s), "
-                   f"{_agent_steps(group[0], s)} agent steps [{_names(group, name_of)}]: "
+                   f"{_steps(group[0], s)} [{_names(group, name_of)}]: "
                    + _baseline_state([e for e in planned if e.robot == robot], called,
                                      sections, first[group[0]].section, s))
       waiting_programs += 1

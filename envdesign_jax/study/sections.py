@@ -87,7 +87,11 @@ def _representation(robot, budget):
 
 
 def _control_frequency(robot, budget):
-  return [Condition(f"AR={k}", {"action_repeat": k}) for k in (1, 2, 3, 4)]
+  # AR 2-4 held by the program (max_repeat: the repeat is a traced count, td3.repeat), so the
+  # three train as ONE program; AR = 1 is the baseline run every section shares. Runs of the
+  # static form (an env of action_repeat k) are found for them too (jobs.static_form).
+  return [Condition("AR=1")] + [Condition(f"AR={k}", {"max_repeat": 4, "repeat": k})
+                                for k in (2, 3, 4)]
 
 
 def _termination(robot, budget):

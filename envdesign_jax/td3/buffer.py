@@ -57,16 +57,26 @@ def init(capacity: int, obs_size: int, action_size: int) -> Buffer:
                 ptr=jnp.zeros((), jnp.int32), size=jnp.zeros((), jnp.int32))
 
 
-def add(buf: Buffer, obs, action, reward, next_obs, terminated, truncated) -> Buffer:
-  """Writes one transition at ``ptr`` (overwriting the oldest once full); returns the buffer."""
+def add(buf: Buffer, obs, action, reward, next_obs, terminated, truncated,
+        mask=None) -> Buffer:
+  """Writes one transition at ``ptr`` (overwriting the oldest once full); returns the buffer.
+  ``mask`` (a bool scalar, traced): write only where it is true, else leave the buffer as it
+  was (a select, no branch)."""
   i = buf.ptr
-  put = lambda arr, x: jax.lax.dynamic_update_index_in_dim(arr, jnp.asarray(x, arr.dtype), i, 0)
   cap = buf.capacity
+
+  def put(arr, x):
+    x = jnp.asarray(x, arr.dtype)
+    if mask is not None:
+      x = jnp.where(mask, x, jax.lax.dynamic_index_in_dim(arr, i, 0, keepdims=False))
+    return jax.lax.dynamic_update_index_in_dim(arr, x, i, 0)
+
+  step = jnp.int32(1) if mask is None else jnp.asarray(mask).astype(jnp.int32)
   return buf.replace(
       obs=put(buf.obs, obs), action=put(buf.action, action), reward=put(buf.reward, reward),
       next_obs=put(buf.next_obs, next_obs), terminated=put(buf.terminated, terminated),
-      truncated=put(buf.truncated, truncated), ptr=(i + 1) % cap,
-      size=jnp.minimum(buf.size + 1, cap))
+      truncated=put(buf.truncated, truncated), ptr=(i + step) % cap,
+      size=jnp.minimum(buf.size + step, cap))
 
 
 def sample(buf: Buffer, key: jax.Array, batch_size: int) -> Batch:

@@ -26,6 +26,7 @@ TRACED_RANGES = {
     "policy_noise": (0.0, math.inf, "a finite number >= 0"),
     "noise_clip": (0.0, math.inf, "a finite number >= 0"),
     "infinite_bootstrap": (0.0, 1.0, "true or false (1 or 0)"),
+    "repeat": (1.0, math.inf, "an integer >= 1 (and <= max_repeat)"),
 }
 
 
@@ -43,6 +44,8 @@ def check_agent_values(values: dict) -> None:
     ok = bool(np.all(np.isfinite(a)) and np.all(a >= lo) and np.all(a <= hi))
     if name == "infinite_bootstrap":
       ok = ok and bool(np.all((a == 0) | (a == 1)))
+    if name == "repeat":
+      ok = ok and bool(np.all(a == np.round(a)))
     if not ok:
       shown = v if isinstance(v, (int, float, str)) else a.tolist()
       raise ValueError(f"{name} must be {allowed}, got {shown!r}")
@@ -62,6 +65,10 @@ class TD3Config:
 
   With an env that repeats actions (``action_repeat`` AR), one agent step = AR env steps and
   one gradient update per agent step; the step counts must be multiples of AR * policy_freq.
+  With ``max_repeat`` N >= 1 (and an env of action_repeat 1) the program is stepped by env
+  steps instead and the repeat is each run's traced ``repeat`` (1..N; td3.repeat): runs of
+  different repeats train side by side in one program, evaluated every ``eval_every`` env
+  steps whatever their repeat.
   Note that TD3's reference main.py bootstraps time limits (``infinite_bootstrap`` True); the
   study's baseline, and the default here, treats the time limit as an ending.
   """
@@ -83,6 +90,10 @@ class TD3Config:
   policy_freq: int = _field(2, "static", "critic updates per actor/target update")
   extra_dims: int = _field(0, "static", "hook: the last extra_dims obs entries are fed to every "
                            "layer (0: off)", flag=None)
+  max_repeat: int = _field(0, "static", "0: the env's own action_repeat (static); N >= 1: the "
+                           "program steps by env steps and each run holds its actions for its "
+                           "own traced repeat (1..N) env steps, so action repeats share one "
+                           "program (env action_repeat must be 1)")
   discount: float = _field(0.99, "traced", "discount gamma")
   tau: float = _field(0.005, "traced", "target update rate")
   actor_lr: float = _field(1e-3, "traced", "Adam learning rate of the actor")
@@ -94,6 +105,8 @@ class TD3Config:
   infinite_bootstrap: bool = _field(False, "traced", "bootstrap through time-limit endings "
                                     "(target r + gamma Q(s')) instead of treating them as "
                                     "terminal; falls are always terminal")
+  repeat: int = _field(1, "traced", "env steps each action is held for (one agent step, one "
+                       "critic update) in a max_repeat program; needs max_repeat >= repeat")
 
   def __post_init__(self):
     object.__setattr__(self, "hidden_sizes", tuple(int(h) for h in self.hidden_sizes))
@@ -117,7 +130,12 @@ class TD3Config:
          f"hidden_sizes must be one or more positive ints, got {self.hidden_sizes!r}")
     need(isinstance(self.extra_dims, int) and self.extra_dims >= 0,
          f"extra_dims must be an int >= 0, got {self.extra_dims!r}")
+    need(isinstance(self.max_repeat, int) and self.max_repeat >= 0,
+         f"max_repeat must be an int >= 0, got {self.max_repeat!r}")
     check_agent_values({k: getattr(self, k) for k in TRACED_RANGES})
+    need(self.repeat <= max(self.max_repeat, 1),
+         f"repeat ({self.repeat!r}) must be <= max_repeat ({self.max_repeat}); repeat > 1 needs "
+         "a max_repeat program (max_repeat >= repeat)")
 
   def to_dict(self) -> dict:
     d = dataclasses.asdict(self)
@@ -149,6 +167,12 @@ def agent_params(config: TD3Config, **overrides) -> AgentParams:
   if unknown:
     raise ValueError(f"unknown agent parameter(s) {sorted(unknown)}; traced: {TRACED_FIELDS}")
   check_agent_values(overrides)
+  r = overrides.get("repeat")
+  if r is not None and not isinstance(r, jax.core.Tracer):
+    top = max(config.max_repeat, 1)
+    if float(np.max(np.asarray(jax.device_get(r), np.float64))) > top:
+      raise ValueError(f"repeat must be <= max_repeat ({config.max_repeat}) of this program, "
+                       f"got {np.asarray(jax.device_get(r)).tolist()!r}")
   vals.update(overrides)
   vals = {k: jnp.asarray(v, jnp.float32) for k, v in vals.items()}
   shape = jnp.broadcast_shapes(*(v.shape for v in vals.values()))

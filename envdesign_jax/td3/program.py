@@ -35,6 +35,7 @@ from flax import struct
 from envdesign_jax import curriculum as curriculum_lib
 from envdesign_jax.env_protocol import Env
 from envdesign_jax.td3 import buffer as buffer_lib
+from envdesign_jax.td3 import repeat as repeat_lib
 from envdesign_jax.td3.config import AgentParams, TD3Config, agent_params
 from envdesign_jax.td3.losses import AgentState, actor_update, critic_update, init_agent
 from envdesign_jax.td3.networks import Networks
@@ -48,7 +49,9 @@ class RunnerState:
   agent; buffer; env_state (the state to act from); key (training randomness); eval_key (the
   evaluations' own stream, so eval settings never change the training trajectory);
   ep_return [] of the current training episode; agent_steps []; stats: per-period sums
-  (finished training episodes' returns and count, critic and actor losses and counts).
+  (finished training episodes' returns and count, critic and actor losses and counts); hold:
+  the agent step in progress of a program stepped by env steps (max_repeat >= 1, td3.repeat),
+  else None.
   """
 
   agent: AgentState
@@ -59,6 +62,7 @@ class RunnerState:
   ep_return: jax.Array
   agent_steps: jax.Array
   stats: dict
+  hold: Any = None
 
 
 def _zero_stats():
@@ -108,10 +112,15 @@ class TD3:
     self.nets = Networks(env.observation_size, env.action_size, config.hidden_sizes,
                          config.extra_dims, representation)
     self.action_repeat = ar = int(env.action_repeat)
+    # held: stepped by env steps, each run's repeat traced (td3.repeat); a training step is
+    # then an env step, the buffer sized for repeat 1
+    self.held = config.max_repeat >= 1
+    if self.held:
+      repeat_lib.check_env(env)
     unit = ar * config.policy_freq
     for name in ("eval_every", "start_steps"):
       v = getattr(config, name)
-      if v % unit:
+      if v % unit and not self.held:
         raise ValueError(f"{name} ({v}) must be a multiple of action_repeat * policy_freq "
                          f"({ar} * {config.policy_freq} = {unit})")
     self.agent_steps = config.total_steps // ar
@@ -120,6 +129,9 @@ class TD3:
     self.n_periods = config.total_steps // config.eval_every
     self.capacity = config.buffer_size or self.agent_steps
     self.eval_max_steps = config.eval_max_steps or max(1, -(-int(env.episode_length) // ar))
+    # a held evaluation's loop in env steps: the time limit, or the agent-step cap at most
+    self.eval_env_steps = (int(env.episode_length) if config.eval_max_steps is None
+                           else config.eval_max_steps * max(1, config.max_repeat))
 
   # -- schedule --
   def is_random(self, agent_step):
@@ -134,9 +146,10 @@ class TD3:
     return RunnerState(
         agent=init_agent(self.nets, k_net, self._input_keep(tp)),
         buffer=buffer_lib.init(self.capacity, self.env.observation_size, self.env.action_size),
-        env_state=self.env.reset_state(tp, k_env), key=k_run, eval_key=k_eval,
+        env_state=(env_state := self.env.reset_state(tp, k_env)), key=k_run, eval_key=k_eval,
         ep_return=jnp.zeros((), jnp.float32), agent_steps=jnp.zeros((), jnp.int32),
-        stats=_zero_stats())
+        stats=_zero_stats(),
+        hold=repeat_lib.init_hold(self.env, env_state, k_run) if self.held else None)
 
   def _input_keep(self, tp):
     """The first-layer inputs a run observes (Networks.init's input_keep): where the env can
@@ -156,17 +169,23 @@ class TD3:
     """The deterministic policy obs [obs] -> action [act] of ``agent``."""
     return functools.partial(self.nets.actor, agent.actor)
 
-  def evaluate(self, state: RunnerState, eval_params=None):
-    """M deterministic test episodes; returns (state with the eval key advanced, metrics)."""
+  def evaluate(self, state: RunnerState, eval_params=None, agent_params=None):
+    """M deterministic test episodes; returns (state with the eval key advanced, metrics).
+    A held program's runs act every ``agent_params.repeat`` env steps."""
     ep = self.eval_params if eval_params is None else eval_params
     key, sub = jax.random.split(state.eval_key)
+    held = {}
+    if self.held:
+      ap = self.agent_params if agent_params is None else agent_params
+      held = {"repeat": repeat_lib.repeat_of(ap), "max_env_steps": self.eval_env_steps}
     ret, length = run_episodes(self.env, ep, self.policy(state.agent), sub,
                                 self.config.eval_episodes, self.eval_max_steps,
-                                self.eval_early_exit)
+                                self.eval_early_exit, **held)
     s = state.stats
     nanmean = lambda total, n: jnp.where(n > 0, total / jnp.maximum(n, 1.0), jnp.nan)
     metrics = {
-        "env_steps": state.agent_steps * self.action_repeat,
+        "env_steps": (state.hold.env_steps if self.held
+                      else state.agent_steps * self.action_repeat),
         "test_return": jnp.mean(ret), "test_return_std": jnp.std(ret),
         "test_length": jnp.mean(length.astype(jnp.float32)),
         "train_return": nanmean(s["ret_sum"], s["ret_count"]), "train_episodes": s["ret_count"],
@@ -236,6 +255,10 @@ class TD3:
     the step-0 evaluation is ``evaluate`` alone."""
     tp = self.train_params if train_params is None else train_params
     ap = self.agent_params if agent_params is None else agent_params
+    if self.held:                 # every run's own agent steps, one env step at a time
+      state = jax.lax.scan(lambda s, _: (repeat_lib.env_step(self, s, tp, ap), None), state,
+                           None, length=self.period_steps)[0]
+      return self.evaluate(state, eval_params, ap)
     pf = self.config.policy_freq
     n_groups = self.period_steps // pf
     period = jnp.asarray(period, jnp.int32)
@@ -244,12 +267,12 @@ class TD3:
       return self._group(s, (period * n_groups + g) * pf, tp, ap), None
 
     state = jax.lax.scan(body, state, jnp.arange(n_groups, dtype=jnp.int32))[0]
-    return self.evaluate(state, eval_params)
+    return self.evaluate(state, eval_params, ap)
 
   def train(self, key, train_params=None, eval_params=None, agent_params=None) -> TrainOutput:
     """The whole run of one seed: init, an evaluation at step 0, then every period."""
     state = self.init(key, train_params)
-    state, first = self.evaluate(state, eval_params)
+    state, first = self.evaluate(state, eval_params, agent_params)
 
     def body(s, period):
       return self.run_period(s, period, train_params, eval_params, agent_params)

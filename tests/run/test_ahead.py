@@ -14,9 +14,10 @@ import pandas as pd
 
 from envdesign_jax.run import ahead as run_ahead
 from envdesign_jax.run import programs, train_run
-from envdesign_jax.study import SECTIONS, Settings
+from envdesign_jax.study import Settings
 from envdesign_jax.study import train as study_train
 from envdesign_jax.study.jobs import make_job
+from envdesign_jax.study.sections import Condition
 from envdesign_jax.td3 import TD3Config
 from tests.helpers.runs import RUN_CFG, RUN_KW
 from tests.helpers.toy_envs import make_toy
@@ -90,7 +91,7 @@ def test_the_study_compiles_the_next_program_while_one_trains(tmp_path, monkeypa
   cfg = TD3Config(total_steps=600, start_steps=300, eval_every=300)
   logs = []
   s = Settings(cfg, (0, 1), str(tmp_path), log=logs.append, compile_ahead=True)
-  conds = SECTIONS["control_frequency"].conditions("hopper", 600)[:3]
+  conds = [Condition(f"AR={k}", {"action_repeat": k}) for k in (1, 2, 3)]   # 3 static programs
   status = study_train.train_jobs([make_job("hopper", c, cfg) for c in conds], s)
   assert list(status.values()) == ["finished"] * 3
   trains = [e for e in events if e[0] == "train"]

@@ -67,14 +67,15 @@ def test_grouping_puts_conditions_of_one_static_config_in_one_program():
   groups = group_jobs(list(jobs.values()))
   sizes = [len(g) for g in groups]
   # default: 8 kappas (kappa 0 the baseline) + infinite bootstrap + 4 other lambdas + kappa 1
-  # tested at 0 + the two curricula (traced schedules); then AR = 2, 3, 4 each a program
-  assert sizes[0] == 8 + 1 + 4 + 1 + 2 and sorted(sizes[1:]) == [1] * 3
+  # tested at 0 + the two curricula (traced schedules); then AR = 2, 3, 4: one held program
+  # (max_repeat, the repeat traced)
+  assert sizes == [8 + 1 + 4 + 1 + 2, 3]
   assert groups[0][0].traced == ()                    # the baseline is condition 0
   assert (("curriculum_torque_scale", "linear:1.6:1.0:0.0:500000.0"),) in \
       [j.traced for j in groups[0]]
   assert (("curriculum_kappa", "linear:1.0:0.0:0.0:500000.0"),) in [j.traced for j in groups[0]]
-  assert {j.static_env for g in groups for j in g} == {
-      (), (("action_repeat", 2),), (("action_repeat", 3),), (("action_repeat", 4),)}
+  assert {j.static_env for g in groups for j in g} == {()}
+  assert [j.traced for j in groups[1]] == [(("repeat", float(k)),) for k in (2, 3, 4)]
   assert all(len({(j.static_env, j.static_agent) for j in g}) == 1 for g in groups)
   names = [folder_name(g, BASE, range(10)) for g in groups]
   assert len(set(names)) == len(names) and names[0].startswith("default-")
@@ -87,6 +88,7 @@ def test_action_repeat_3_gets_step_counts_it_divides():
   over = fit_to_repeat(BASE, 3)
   assert over == {"eval_every": 4998, "start_steps": 24996, "total_steps": 200 * 4998}
   assert fit_to_repeat(BASE, 2) == {} and fit_to_repeat(BASE, 4) == {}
-  ar3 = SECTIONS["control_frequency"].conditions("hopper", 10)[2]
+  ar3 = dataclasses.replace(SECTIONS["control_frequency"].conditions("hopper", 10)[2],
+                            options={"action_repeat": 3})       # the static form
   cfg = make_job("hopper", ar3, BASE).config(BASE)
   assert (cfg.total_steps, cfg.eval_every, cfg.start_steps) == (999_600, 4998, 24996)

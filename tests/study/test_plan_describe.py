@@ -58,17 +58,14 @@ def test_one_program_holds_every_condition_of_one_static_config(tmp_path):
 
 def test_static_configs_are_programs_of_their_own(tmp_path):
   """Hopper's representation + control_frequency: the baseline (= AR=1) with no contacts (a
-  traced switch, params.contact_flags) and AR 2, 3, 4 are four programs; phase and pre-trained
-  wait on the baseline. AR = 3's agent steps by
-  hand: eval_every 5000 rounds down to 4998 (a multiple of 3 x policy_freq 2), 20 periods of it
-  = 99960 env steps = 33320 agent steps."""
+  traced switch, params.contact_flags) is one program, AR 2, 3, 4 another (held: the repeat a
+  traced count, stepped by env steps); phase and pre-trained wait on the baseline."""
   text = describe([SECTIONS["representation"], SECTIONS["control_frequency"]], ["hopper"],
                   _settings(tmp_path))
   train = [x for x in text.splitlines() if x.startswith("  train:")]
-  assert len(train) == 4
-  assert any("50000 agent steps [control_frequency:AR=2]" in x for x in train)
-  assert any("33320 agent steps [control_frequency:AR=3]" in x for x in train)
-  assert any("25000 agent steps [control_frequency:AR=4]" in x for x in train)
+  assert len(train) == 2
+  assert any("15 runs, 100000 env steps (each run acting every AR of them) [control_frequency:"
+             "AR=2, control_frequency:AR=3, control_frequency:AR=4]" in x for x in train)
   # AR=1 is the same job as the baseline; no contacts trains beside it
   assert any("10 runs, 100000 agent steps [representation:baseline, representation:no contacts]"
              in x for x in train)
@@ -76,7 +73,7 @@ def test_static_configs_are_programs_of_their_own(tmp_path):
   assert [x.split("[")[1].split("]")[0] for x in later] == ["representation:phase",
                                                            "representation:pre-trained"]
   assert all(x.endswith("its baseline trains first") for x in later)
-  assert "in all: 4 program(s) to train (25 runs), at most 2 more after their baseline" in text
+  assert "in all: 2 program(s) to train (25 runs), at most 2 more after their baseline" in text
 
 
 def test_finished_cut_off_and_checkpointless_runs_are_told_apart(tmp_path):

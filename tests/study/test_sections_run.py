@@ -293,6 +293,6 @@ def test_section_end_to_end(name, tmp_path):
     assert (whole / "representation" / "table.md").read_text() == \
         (moved / "representation" / "table.md").read_text()
   if name == "control_frequency":
-    assert curves.run_folder.nunique() == 4
+    assert curves.run_folder.nunique() == 2      # the baseline; AR 2-4 in one held program
     ar3 = curves[curves.condition == "AR=3"].env_steps.max()
-    assert ar3 == 2 * 198                        # eval_every 200 -> 198, a multiple of 3 * 2
+    assert ar3 == TINY.total_steps               # held: evaluated every eval_every env steps
