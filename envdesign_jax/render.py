@@ -158,7 +158,9 @@ def check_side_by_side(info: dict):
   original (parity.bridge.load_original) does not have, but for SIDE_BY_SIDE_FREE."""
   defaults = {**dataclasses.asdict(EnvConfig()),
               **{f.name: f.default for f in dataclasses.fields(EnvParams)}}
-  for what, values in (("env option", info["env_kwargs"]), ("test factor", info["eval_factors"])):
+  held = {"action_repeat": info["action_repeat"]} if info.get("action_repeat") else {}
+  for what, values in (("env option", {**info["env_kwargs"], **held}),
+                       ("test factor", info["eval_factors"])):
     for k, v in values.items():
       d = defaults.get(k, v)
       same = v == d or (type(v) in (int, float) and type(d) in (int, float) and

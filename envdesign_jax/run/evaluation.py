@@ -62,8 +62,9 @@ def evaluate_run(run_dir: str, n_episodes: int = 10, seed: int = 12345, step: in
   td3 = record["td3"]
   held = int(td3.get("max_repeat", 0)) >= 1        # each condition acts every `repeat` steps
   repeats = jnp.asarray([float(c.get("repeat", td3.get("repeat", 1))) for c in conditions])
-  env_steps = (int(env.episode_length) if td3["eval_max_steps"] is None
-               else td3["eval_max_steps"] * max(1, int(td3.get("max_repeat", 0))))
+  env_steps = (int(env.episode_length) if td3["eval_max_steps"] is None else
+               min(td3["eval_max_steps"] * max(1, int(td3.get("max_repeat", 0))),
+                   int(env.episode_length)))
 
   def one(actor, params, key, k):
     extra = {"repeat": k, "max_env_steps": env_steps} if held else {}

@@ -127,7 +127,11 @@ def static_form(job: Job, base: TD3Config) -> Job | None:
   """A held job (max_repeat: its repeat traced, td3.repeat) as the static program trains the
   same condition: an env of action_repeat = its repeat, the step counts fitted to it
   (fit_to_repeat). Runs trained that way, before the held program existed, are found for it
-  (locate) and not trained again. None for a job that is not held."""
+  (locate) and not trained again. They are the same condition, and the same run where k x
+  policy_freq divides the step counts (AR 2 and 4 at the study's 5000 / 25000); for AR 3 the
+  static form's counts were rounded down to multiples of 6 (evaluations every 4998 env steps,
+  2 agent steps fewer of start phase), so its numbers differ as another draw would. None for a
+  job that is not held."""
   agent = dict(job.static_agent)
   if "max_repeat" not in agent:
     return None
@@ -249,7 +253,9 @@ def locate(job: Job, out: str, base: TD3Config, seeds) -> Folder | None:
   held job is also found in a folder of its static form (static_form)."""
   forms = [job] + [f for f in [static_form(job, base)] if f is not None]
   found = [f for f in scan(out, job.robot) if any(f.holds(j, base, seeds) for j in forms)]
-  return max(found, key=lambda f: (f.finished, f.n_evals)) if found else None
+  # a finished run of the job's own form before one of its static form
+  return max(found, key=lambda f: (f.finished, f.holds(job, base, seeds), f.n_evals)) \
+      if found else None
 
 
 def job_curves(job: Job, folder: Folder) -> pd.DataFrame:

@@ -32,6 +32,14 @@ def best_seed(job: Job, folder: Folder) -> int:
   return int(scores.sort_values(["final", "seed"], ascending=[False, True]).iloc[0]["seed"])
 
 
+def _refuse_held(td3, path: str, what: str) -> None:
+  """A held program's policies (max_repeat: each acts every `repeat` env steps) are not rolled
+  out here (these roll-outs act every env step): refused, not misread."""
+  if td3.held:
+    raise ValueError(f"{path}: a held program's policies (max_repeat {td3.config.max_repeat}) "
+                     f"cannot be {what} (built for the static programs only)")
+
+
 def _policy(td3, agent, i: int, j: int):
   actor = jax.tree.map(lambda x: jnp.asarray(x)[i, j], agent.actor)
   return functools.partial(td3.nets.actor, actor)
@@ -45,6 +53,7 @@ def gait_period(job: Job, folder: Folder, seed: int, max_steps: int = 1000) -> d
   Returns {"period", "per_joint", "steps", "seed"} and, when no joint repeats (a policy that
   falls at once, or one whose joints only drift), "period": None and "reason"."""
   td3, agent, record = load_policies(folder.path)
+  _refuse_held(td3, folder.path, "read for a gait period")
   i, j = folder.condition_index(job), list(record["seeds"]).index(seed)
   _, eval_params, _ = condition_params(td3.env, td3.config, record["eval_kwargs"],
                                        record["conditions"])
@@ -100,6 +109,7 @@ def cross_test(folder: Folder, jobs: list[Job], factor: str, values,
   Returns rows: condition (the run's label), seed, test_value, test_return (mean over
   n_episodes episodes)."""
   td3, agent, record = load_policies(folder.path)
+  _refuse_held(td3, folder.path, "cross-tested")
   idx = [folder.condition_index(j) for j in jobs]
   per_value = [condition_params(td3.env, td3.config, {**record["eval_kwargs"], factor: v},
                                 record["conditions"])[1] for v in values]

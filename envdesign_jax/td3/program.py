@@ -130,8 +130,9 @@ class TD3:
     self.capacity = config.buffer_size or self.agent_steps
     self.eval_max_steps = config.eval_max_steps or max(1, -(-int(env.episode_length) // ar))
     # a held evaluation's loop in env steps: the time limit, or the agent-step cap at most
-    self.eval_env_steps = (int(env.episode_length) if config.eval_max_steps is None
-                           else config.eval_max_steps * max(1, config.max_repeat))
+    self.eval_env_steps = (int(env.episode_length) if config.eval_max_steps is None else
+                           min(config.eval_max_steps * max(1, config.max_repeat),
+                               int(env.episode_length)))
 
   # -- schedule --
   def is_random(self, agent_step):

@@ -12,12 +12,16 @@ env step and kept by a select where a run completes its agent step (no condition
 td3.program), so the program costs about what one repeat-1 program costs, whatever the
 repeats.
 
-A run of repeat k is then the same run as the static program's with an env of action_repeat k:
-the same keys are drawn in the same order (an agent step's batch and noise keys when it acts),
-the same transitions are stored and the same updates made, and its evaluations hold actions the
-same way; only the evaluation points are counted in env steps (every ``eval_every`` env steps,
-also when k does not divide it: a run may be inside an agent step then) and the start phase is
-``start_steps // k`` agent steps.
+A run of repeat k is then the same run as the static program's with an env of action_repeat k
+where k x policy_freq divides start_steps and eval_every (the static program needs that): the
+same keys are drawn in the same order (an agent step's batch and noise keys when it acts), the
+same transitions are stored and the same updates made, and its evaluations hold actions the same
+way. Otherwise the held program still evaluates every ``eval_every`` env steps (a run may be
+inside an agent step then) and its start phase is ``start_steps // k`` agent steps rounded up to
+whole groups of policy_freq (as the static program masks by a group's first step).
+
+The replay buffer is sized for repeat 1 (total_steps transitions) whatever the repeats: k times
+what a repeat-k run fills.
 """
 from __future__ import annotations
 

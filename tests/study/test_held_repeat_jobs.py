@@ -8,6 +8,8 @@ import dataclasses
 import json
 import os
 
+import pytest
+
 from envdesign_jax.study import SECTIONS
 from envdesign_jax.study.jobs import (
     fit_to_repeat,
@@ -79,6 +81,8 @@ def test_runs_of_the_static_form_and_old_records_are_found_and_read(tmp_path):
                 ["default"], every=198)
   held = _folder(tmp_path, "max_repeat=4-x", dataclasses.replace(TINY, max_repeat=4).to_dict(),
                  {}, [{"repeat": 4.0}], ["repeat=4.0"])
+  # AR = 4 of both forms, finished: the job's own (held) form is taken, though listed second
+  _folder(tmp_path, "action_repeat=4-x", _old(TINY), {"action_repeat": 4}, [{}], ["default"])
   want = {"AR=1": base, "AR=2": ar2, "AR=3": ar3, "AR=4": held}
   for name, path in want.items():
     job = make_job("hopper", c[name], TINY)
@@ -90,3 +94,11 @@ def test_runs_of_the_static_form_and_old_records_are_found_and_read(tmp_path):
   assert locate(make_job("hopper", c["AR=2"], TINY), str(tmp_path), TINY, (0, 1, 2)) is None
   other = dataclasses.replace(TINY, batch_size=64)
   assert locate(make_job("hopper", c["AR=3"], other), str(tmp_path), other, SEEDS) is None
+
+
+def test_a_held_policy_is_not_filmed_beside_an_original_that_acts_every_step():
+  from envdesign_jax.render import check_side_by_side
+  check_side_by_side({"env_kwargs": {}, "eval_factors": {}, "action_repeat": 1})
+  with pytest.raises(ValueError, match=r"env option action_repeat=2 differs from the PyBullet "
+                                       r"original's 1"):
+    check_side_by_side({"env_kwargs": {}, "eval_factors": {}, "action_repeat": 2})
