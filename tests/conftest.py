@@ -27,6 +27,7 @@ if "XLA_FLAGS" not in os.environ:
 # alone.
 LONG_FILES_FIRST = (
   "tests/study/test_sections_run.py",
+  "tests/td3/test_traced_repeat.py",       # about 6 minutes: three Hopper programs compile
   "tests/env/test_locomotion.py",
   "tests/test_notebook.py",
   "tests/parity/test_checks.py",
