@@ -15,6 +15,7 @@ from envdesign_jax.run.conditions import condition_label, condition_params
 from envdesign_jax.run.export import stale_export
 from envdesign_jax.run.programs import load_policies, make_env
 from envdesign_jax.td3 import TD3Config, run_episodes
+from envdesign_jax.td3.repeat import condition_repeat, eval_env_steps
 
 
 def _policies(run_dir: str, step: int | None, env, factors: dict):
@@ -61,10 +62,9 @@ def evaluate_run(run_dir: str, n_episodes: int = 10, seed: int = 12345, step: in
   conditions = record["conditions"]
   td3 = record["td3"]
   held = int(td3.get("max_repeat", 0)) >= 1        # each condition acts every `repeat` steps
-  repeats = jnp.asarray([float(c.get("repeat", td3.get("repeat", 1))) for c in conditions])
-  env_steps = (int(env.episode_length) if td3["eval_max_steps"] is None else
-               min(td3["eval_max_steps"] * max(1, int(td3.get("max_repeat", 0))),
-                   int(env.episode_length)))
+  repeats = jnp.asarray([float(condition_repeat(td3, c)) for c in conditions])
+  env_steps = eval_env_steps(env.episode_length, td3["eval_max_steps"],
+                             int(td3.get("max_repeat", 0)))
 
   def one(actor, params, key, k):
     extra = {"repeat": k, "max_env_steps": env_steps} if held else {}

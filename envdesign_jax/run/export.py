@@ -23,6 +23,7 @@ from envdesign_jax.run.checkpoint import manager
 from envdesign_jax.run.conditions import condition_label, condition_params
 from envdesign_jax.run.programs import load_policies
 from envdesign_jax.td3 import TD3Config
+from envdesign_jax.td3.repeat import condition_repeat
 
 
 def export_policy(run_dir: str, actor, record: dict, env, env_steps: int) -> str:
@@ -43,8 +44,8 @@ def export_policy(run_dir: str, actor, record: dict, env, env_steps: int) -> str
   conditions = [{"label": condition_label(c), "condition": c,
                  "eval_factors": {k: float(np.asarray(getattr(eval_params, k))[i])
                                   for k in names},
-                 "action_repeat": (int(round(float(c.get("repeat", td3.get("repeat", 1)))))
-                                   if held else int(env.action_repeat))}
+                 "action_repeat": (condition_repeat(td3, c) if held
+                                   else int(env.action_repeat))}
                 for i, c in enumerate(record["conditions"])]
   info = {"format": policy_lib.FORMAT, "robot": record["robot"],
           "env_kwargs": record["env_kwargs"], "env_steps": int(env_steps),

@@ -130,9 +130,8 @@ class TD3:
     self.capacity = config.buffer_size or self.agent_steps
     self.eval_max_steps = config.eval_max_steps or max(1, -(-int(env.episode_length) // ar))
     # a held evaluation's loop in env steps: the time limit, or the agent-step cap at most
-    self.eval_env_steps = (int(env.episode_length) if config.eval_max_steps is None else
-                           min(config.eval_max_steps * max(1, config.max_repeat),
-                               int(env.episode_length)))
+    self.eval_env_steps = repeat_lib.eval_env_steps(env.episode_length, config.eval_max_steps,
+                                                    config.max_repeat)
 
   # -- schedule --
   def is_random(self, agent_step):

@@ -51,11 +51,25 @@ class Hold:
 
 
 def check_env(env) -> None:
-  """Refuses an env the program cannot hold actions for itself."""
-  if not hasattr(env, "hold_step") or int(env.action_repeat) != 1:
-    raise ValueError(f"max_repeat >= 1 holds actions in the program: it needs an env of "
-                     f"action_repeat 1 with hold_begin/hold_step/hold_end (LocomotionEnv); "
-                     f"got {type(env).__name__} with action_repeat {env.action_repeat}")
+  """Refuses an env the program (or a held evaluation) cannot hold actions for itself."""
+  if not hasattr(env, "hold_step") or int(getattr(env, "action_repeat", 1)) != 1:
+    raise ValueError(f"a held action repeat (max_repeat >= 1, run_episodes' repeat) needs an "
+                     f"env of action_repeat 1 with hold_begin/hold_step/hold_end "
+                     f"(LocomotionEnv); got {type(env).__name__} with action_repeat "
+                     f"{getattr(env, 'action_repeat', None)}")
+
+
+def eval_env_steps(episode_length: int, eval_max_steps: int | None, max_repeat: int) -> int:
+  """A held evaluation's loop length in env steps: the time limit, or the agent-step cap held
+  for the largest repeat if that ends sooner."""
+  if eval_max_steps is None:
+    return int(episode_length)
+  return min(eval_max_steps * max(1, max_repeat), int(episode_length))
+
+
+def condition_repeat(td3: dict, condition: dict) -> int:
+  """The repeat a condition of a run record's TD3 settings (config.json's td3) trains at."""
+  return int(round(float(condition.get("repeat", td3.get("repeat", 1)))))
 
 
 def init_hold(env, env_state, key) -> Hold:

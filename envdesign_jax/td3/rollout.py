@@ -11,6 +11,8 @@ from collections.abc import Callable
 import jax
 import jax.numpy as jnp
 
+from envdesign_jax.td3 import repeat as repeat_lib
+
 
 def run_episodes(env, params, policy: Callable[[jax.Array], jax.Array], key: jax.Array,
                  n_episodes: int, max_steps: int, early_exit: bool | None = None,
@@ -73,10 +75,7 @@ def _held_episodes(env, params, policy, key, n_episodes, max_steps, early_exit, 
   """run_episodes with the action held for ``repeat`` env steps, stepped by env steps."""
   if early_exit is None:
     early_exit = jax.default_backend() == "cpu"
-  if not hasattr(env, "hold_step") or int(getattr(env, "action_repeat", 1)) != 1:
-    raise ValueError(f"a traced repeat needs an env of action_repeat 1 with hold_step "
-                     f"(LocomotionEnv); got {type(env).__name__} with action_repeat "
-                     f"{getattr(env, 'action_repeat', None)}")
+  repeat_lib.check_env(env)
   if n_episodes < 1 or max_steps < 1 or not max_env_steps or max_env_steps < 1:
     raise ValueError(f"n_episodes, max_steps and max_env_steps must be >= 1, got {n_episodes}, "
                      f"{max_steps}, {max_env_steps}")
