@@ -124,24 +124,34 @@ def make_job(robot: str, cond: Condition, base: TD3Config) -> Job:
 
 
 def static_form(job: Job, base: TD3Config) -> Job | None:
-  """A held job (max_repeat: its repeat traced, td3.repeat) as the static program trains the
-  same condition: an env of action_repeat = its repeat, the step counts fitted to it
-  (fit_to_repeat). Runs trained that way, before the held program existed, are found for it
-  (locate) and not trained again. They are the same condition, and the same run where k x
-  policy_freq divides the step counts (AR 2 and 4 at the study's 5000 / 25000); for AR 3 the
-  static form's counts were rounded down to multiples of 6 (evaluations every 4998 env steps,
-  2 agent steps fewer of start phase), so its numbers differ as another draw would. None for a
-  job that is not held."""
-  agent = dict(job.static_agent)
-  if "max_repeat" not in agent:
+  """``job`` as the static programs trained it before a factor became traced; runs trained that
+  way are found for it (locate) and not trained again. None if no factor of it changed form.
+
+  - A held job (max_repeat: its repeat traced, td3.repeat): an env of action_repeat = its
+    repeat, the step counts fitted to it (fit_to_repeat). They are the same run where
+    k x policy_freq divides the step counts (AR 2 and 4 at the study's 5000 / 25000); for AR 3
+    the static form's counts were rounded down to multiples of 6 (evaluations every 4998 env
+    steps, 2 agent steps fewer of start phase), so its numbers differ as another draw would.
+  - "No contacts" (the traced contact_flags = 0, 6177b84): the env option contacts=False,
+    whose observation lacks the flags. The same condition, not the same draw: the traced
+    switch zeroes the flags and the first layers' rows that read them and scales those layers
+    to the inputs kept (td3.networks), so a run at 0 is distributed as one without the flags,
+    but its initial weights come from other draws (tests/td3/test_contact_switch.py)."""
+  agent, traced, env = dict(job.static_agent), dict(job.traced), dict(job.static_env)
+  changed = False
+  if "max_repeat" in agent:
+    del agent["max_repeat"]
+    k = int(traced.pop("repeat", 1))
+    if k > 1:
+      env["action_repeat"] = k
+      agent.update(fit_to_repeat(dataclasses.replace(base, **agent), k))
+    changed = True
+  if traced.get("contact_flags") == 0.0 and "contacts" not in env:
+    del traced["contact_flags"]
+    env["contacts"] = False
+    changed = True
+  if not changed:
     return None
-  del agent["max_repeat"]
-  traced = dict(job.traced)
-  k = int(traced.pop("repeat", 1))
-  env = dict(job.static_env)
-  if k > 1:
-    env["action_repeat"] = k
-    agent.update(fit_to_repeat(dataclasses.replace(base, **agent), k))
   return Job(job.robot, tuple(sorted(env.items())), tuple(sorted(agent.items())),
              tuple(sorted(traced.items())), job.representation)
 
@@ -198,11 +208,17 @@ class Folder:
 
   def traced_of(self, job: Job) -> dict:
     """The condition that stands for ``job`` here: its own, or, in a folder of its static
-    form (static_form: a held job's repeat is then the env's action_repeat), that form's."""
+    form (static_form), that form's: without the repeat in a folder of no held program (its
+    env's action_repeat stands for it), without contact_flags in one of contacts=False."""
     own, conds = dict(job.traced), norm(self.record["conditions"])
-    if own in conds or "repeat" not in own:
+    if own in conds:
       return own
-    return {k: v for k, v in own.items() if k != "repeat"}
+    out = dict(own)
+    if not self.record["td3"].get("max_repeat"):
+      out.pop("repeat", None)
+    if self.record.get("env_kwargs", {}).get("contacts") is False:
+      out.pop("contact_flags", None)
+    return out
 
   def condition_index(self, job: Job) -> int:
     return norm(self.record["conditions"]).index(self.traced_of(job))
@@ -250,7 +266,7 @@ def scan(out: str, robot: str) -> list[Folder]:
 
 def locate(job: Job, out: str, base: TD3Config, seeds) -> Folder | None:
   """The folder holding ``job`` (a finished one if any, else the furthest along), or None; a
-  held job is also found in a folder of its static form (static_form)."""
+  job is also found in a folder of its static form (static_form: held, no contacts)."""
   forms = [job] + [f for f in [static_form(job, base)] if f is not None]
   found = [f for f in scan(out, job.robot) if any(f.holds(j, base, seeds) for j in forms)]
   # a finished run of the job's own form before one of its static form

@@ -1,7 +1,8 @@
 """control_frequency's AR 2-4 are one held program (TD3Config.max_repeat, the repeat traced), and
 the runs trained before it existed (an env of action_repeat k, the step counts fitted to k) are
-still found for those conditions, as are folders whose config.json predates the new TD3 fields:
-nothing already trained is trained again."""
+still found for those conditions, as are folders whose config.json predates the new TD3 fields;
+so are the "no contacts" runs of the env option contacts=False, trained before contact_flags was
+a traced switch: nothing already trained is trained again."""
 from __future__ import annotations
 
 import dataclasses
@@ -102,3 +103,30 @@ def test_a_held_policy_is_not_filmed_beside_an_original_that_acts_every_step():
   with pytest.raises(ValueError, match=r"env option action_repeat=2 differs from the PyBullet "
                                        r"original's 1"):
     check_side_by_side({"env_kwargs": {}, "eval_factors": {}, "action_repeat": 2})
+
+
+def test_no_contacts_runs_of_the_static_env_option_are_found(tmp_path):
+  conds = {c.name: c for c in SECTIONS["representation"].conditions("hopper", 400)}
+  job = make_job("hopper", conds["no contacts"], TINY)
+  assert job.traced == (("contact_flags", 0.0),) and job.static_env == ()
+  old = static_form(job, TINY)
+  assert old.static_env == (("contacts", False),) and old.traced == ()
+  assert static_form(make_job("hopper", conds["baseline"], TINY), TINY) is None
+
+  base = _folder(tmp_path, "default-x", _old(TINY), {}, [{}], ["default"])
+  static = _folder(tmp_path, "contacts=False-x", _old(TINY), {"contacts": False}, [{}],
+                   ["default"])
+  f = locate(job, str(tmp_path), TINY, SEEDS)
+  assert f is not None and f.path == static and f.condition_index(job) == 0
+  rows = job_curves(job, f)
+  assert len(rows) == 3 * len(SEEDS) and set(rows.test_return) == {0.0, 1.0}
+  # the baseline is not taken for a run without contacts, nor that run for the baseline
+  f = locate(make_job("hopper", conds["baseline"], TINY), str(tmp_path), TINY, SEEDS)
+  assert f.path == base
+  # both forms finished: the traced one (beside its baseline) is taken
+  both = _folder(tmp_path, "default-y", TINY.to_dict(), {}, [{}, {"contact_flags": 0.0}],
+                 ["default", "contact_flags=0.0"])
+  f = locate(job, str(tmp_path), TINY, SEEDS)
+  assert f.path == both and f.condition_index(job) == 1
+  rows = job_curves(job, f)
+  assert len(rows) == 3 * len(SEEDS) and set(rows.test_return) == {10.0, 11.0}
