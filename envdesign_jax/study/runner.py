@@ -112,7 +112,7 @@ def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: 
       try:
         info["period"] = stages.gait_period(ref.job, folder, info["seed"])
       except ValueError as e:       # e.g. a folder unpacked without its checkpoints
-        return {"waiting": f"the baseline's policies cannot be read ({e})"}
+        return {"waiting": f"the baseline's policies cannot be read ({_rel(e, s)})"}
     cache[robot], changed = info, True
   if changed:
     os.makedirs(os.path.dirname(_stage_file(s, sec.name)), exist_ok=True)
@@ -170,8 +170,17 @@ def _baseline_actor(s: Settings, robot: str, info: dict, opts: dict,
         return None, (f"{who} diverged ({runs}) in its last segment, so the baseline's last "
                       f"checkpoint ({final_step}) was never written: retrain it "
                       f"(remove {run.path})")
-      return None, f"the baseline's policies cannot be read ({e})"
+      return None, f"the baseline's policies cannot be read ({_rel(e, s)})"
   return job, ""
+
+
+def _rel(e: Exception, s: Settings) -> str:
+  """``e``'s text with the run folders' paths relative to the study's folder (runs/...), as
+  the status tables name them, not this machine's."""
+  text = str(e)
+  for root in sorted({os.path.abspath(s.out), os.path.normpath(s.out)}, key=len, reverse=True):
+    text = text.replace(root + os.sep, "")
+  return text
 
 
 # the draw of the cross-test rows cached before they named theirs: one key for every seed

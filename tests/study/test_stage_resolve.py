@@ -117,6 +117,8 @@ def test_no_finished_run_and_no_checkpoint_waits_with_the_reason(tmp_path):
   job, why = _baseline_actor(_settings(tmp_path), "hopper", _info(base), dict(PRE.options), PRE)
   assert job is None
   assert "cannot be read" in why and "has no checkpoint 2" in why and "default-aaaa" in why
+  # the folder named as the status tables name it, not by this machine's path
+  assert "'runs/hopper/default-aaaa' has no checkpoint 2" in why and str(tmp_path) not in why
 
 
 def _checkpoint(run_dir, step, manifest):
