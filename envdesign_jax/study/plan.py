@@ -7,13 +7,15 @@ that are missing under ``--out`` (not started, or cut off and how far they got),
 already finished there, and the stage-2 programs that wait on a trained baseline (the phase
 condition's gait period, the pre-trained representation's actor): the same grouping that
 training uses, with those placeholders standing in, so nothing is rolled out or read but the
-run folders' config.json and curves.csv.
+run folders' config.json and curves.csv. Each program to train gets an estimate of its minutes
+on a GPU from the GPU runs under ``--out`` (study.estimate), to size a device call by.
 """
 from __future__ import annotations
 
 import dataclasses
 import os
 
+from envdesign_jax.study.estimate import GpuTimings, gpu_timings
 from envdesign_jax.study.jobs import Job, group_jobs, locate, make_job, read_folder
 from envdesign_jax.study.runner import _plan, check_conditions
 from envdesign_jax.study.sections import BASELINE, PERIOD
@@ -78,6 +80,20 @@ def _todo_state(group, located, s: Settings) -> str:
   return "not started"
 
 
+def _estimate(group, s: Settings, timings: GpuTimings, total: list) -> str:
+  """"; about M min on a GPU" for ``group``'s program, added to ``total``: [minutes, robots
+  with no GPU timing, robots estimated]."""
+  cfg = group[0].config(s.config)
+  m = timings.minutes(group[0].robot, cfg.total_steps, bool(cfg.max_repeat))
+  if m is None:
+    total[1].add(group[0].robot)
+    return ""
+  total[0] += m
+  if group[0].robot not in total[2]:
+    total[2].append(group[0].robot)
+  return f"; about {m:.1f} min on a GPU"
+
+
 def _names(group, name_of) -> str:
   return ", ".join(name_of[j] for j in group)
 
@@ -92,6 +108,7 @@ def describe(sections, robots, s: Settings, only=None) -> str:
   lines = [f"plan: {', '.join(sec.name for sec in sections)}; {n_seeds} seed(s) x "
            f"{s.config.total_steps} env steps per run; under {s.out}"]
   todo_programs = todo_runs = waiting_programs = 0
+  timings, total = gpu_timings(s.out), [0.0, set(), []]
   for robot in dict.fromkeys(e.robot for e in entries):
     mine = [e for e in entries if e.robot == robot]
     called = {e.job for e in mine if e.job is not None}
@@ -110,13 +127,14 @@ def describe(sections, robots, s: Settings, only=None) -> str:
       state = _todo_state(group, located, s)
       lines.append(f"  train: {len(group)} condition(s) x {n_seeds} seed(s) = "
                    f"{len(group) * n_seeds} runs, {_steps(group[0], s)} "
-                   f"[{_names(group, name_of)}]: {state}")
+                   f"[{_names(group, name_of)}]: {state}{_estimate(group, s, timings, total)}")
       todo_programs, todo_runs = todo_programs + 1, todo_runs + len(group) * n_seeds
     for group in later:
       lines.append(f"  after the baseline: {len(group)} condition(s) x {n_seeds} seed(s), "
                    f"{_steps(group[0], s)} [{_names(group, name_of)}]: "
                    + _baseline_state([e for e in planned if e.robot == robot], called,
-                                     sections, first[group[0]].section, s))
+                                     sections, first[group[0]].section, s)
+                   + _estimate(group, s, timings, total))
       waiting_programs += 1
     by_folder: dict[str, list[Job]] = {}
     for j in done:
@@ -128,4 +146,15 @@ def describe(sections, robots, s: Settings, only=None) -> str:
                "cut off is not looked for here: its job is known only once the baseline's "
                "period or actor is read); each program costs about the same whatever its runs "
                "on a GPU (experiments/gpu/README.md)")
+  missing = f"; none for {', '.join(sorted(total[1]))}: no GPU timing of it there" \
+      if total[1] else ""
+  if total[2]:
+    lines.append(f"GPU estimate: about {total[0]:.1f} min for the programs of "
+                 f"{', '.join(total[2])} (each its compile + env steps x its robot's median "
+                 f"step, from the GPU runs under {s.out} on {', '.join(sorted(timings.devices))};"
+                 " study/estimate.py: an upper bound by up to one compile a program, as most "
+                 "compile while another trains)" + missing)
+  elif total[1]:
+    lines.append(f"GPU estimate: none (no run folder of {', '.join(sorted(total[1]))} under "
+                 f"{s.out} was trained on a GPU)")
   return "\n".join(lines)

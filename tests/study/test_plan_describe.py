@@ -131,3 +131,50 @@ def test_the_command_line_plan_trains_and_writes_nothing(tmp_path, capsys):
   assert "ant: 1 program(s) to train" in text
   assert "2 condition(s) x 5 seed(s) = 10 runs, 100000 agent steps" in text
   assert not out.exists()
+
+
+def _timed(out, robot, name, us, compile_s, device="NVIDIA H100 80GB HBM3", max_repeat=0,
+           action_repeat=1):
+  """A folder of another seed set (so no job of the plan is in it) with a timing.json as
+  train_run writes it."""
+  d = os.path.join(out, "runs", robot, name)
+  os.makedirs(d)
+  with open(os.path.join(d, "config.json"), "w") as f:
+    json.dump({"robot": robot, "seeds": [7], "env_kwargs": {}, "eval_kwargs": {},
+               "curriculum": {}, "representation": None, "conditions": [{}],
+               "td3": {**CONFIG.to_dict(), "max_repeat": max_repeat},
+               "action_repeat": action_repeat}, f)
+  with open(os.path.join(d, "timing.json"), "w") as f:
+    json.dump({"us_per_training_step": us, "compile_s": compile_s, "periods_this_call": 20,
+               "device": device}, f)
+
+
+def test_each_program_gets_a_gpu_estimate_from_the_gpu_runs_there(tmp_path):
+  """Hopper's GPU timings: 2000 us an env step (AR 1), 1500 (held), 4400 an agent step of AR 2
+  (2200 an env step): median 2000; compiles 60 and 90 (static: the largest, 90 s) and 150
+  (held); a CPU's timing is left out. Over a finished baseline: no contacts (static: 90 s +
+  100000 x 2000 us = 290 s), AR 2-4 held (150 + 200 = 350 s), phase and pre-trained (290 s
+  each): 1220 s in all. Walker2D has no GPU timing."""
+  _folder(tmp_path, "hopper", "default-x", 21)
+  _timed(tmp_path, "hopper", "a", 2000.0, 60.0)
+  _timed(tmp_path, "hopper", "b", 1500.0, 150.0, max_repeat=4)
+  _timed(tmp_path, "hopper", "c", 4400.0, 90.0, device="NVIDIA H200", action_repeat=2)
+  _timed(tmp_path, "hopper", "d", 20.0, 1.0, device="cpu")
+  _timed(tmp_path, "hopper", "e", 9e9, 0.0, device="NVIDIA H200")
+  os.remove(tmp_path / "runs" / "hopper" / "e" / "timing.json")     # a run cut before any
+  secs = [SECTIONS["representation"], SECTIONS["control_frequency"]]
+  text = describe(secs, ["hopper", "walker2d"], _settings(tmp_path))
+  lines = text.splitlines()
+  assert [x.rsplit("; ", 1)[1] for x in lines if x.startswith("  ") and "min on" in x] == [
+      "about 4.8 min on a GPU", "about 5.8 min on a GPU", "about 4.8 min on a GPU",
+      "about 4.8 min on a GPU"]
+  assert not any("min on a GPU" in x for x in lines[lines.index(next(
+      x for x in lines if x.startswith("walker2d:"))):-2])
+  assert lines[-1].startswith("GPU estimate: about 20.3 min for the programs of hopper (")
+  assert "on NVIDIA H100 80GB HBM3, NVIDIA H200;" in lines[-1]
+  assert lines[-1].endswith("; none for walker2d: no GPU timing of it there")
+  # with only a CPU's timings there is no estimate, and it says so
+  other = tmp_path / "cpu_only"
+  _timed(other, "hopper", "d", 20.0, 1.0, device="cpu")
+  assert describe(secs, ["hopper"], _settings(other)).splitlines()[-1] == (
+      f"GPU estimate: none (no run folder of hopper under {other} was trained on a GPU)")
