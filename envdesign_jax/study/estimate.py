@@ -13,8 +13,10 @@ included) the largest one recorded for a program of the same kind (held or not),
 compiles of older records left the init out. Every program is counted with its compile: the
 first of a call and every stage-2 program compile before they train, the others compile while
 the one before them trains (run.ahead), so the sum is an upper bound by up to one compile a
-program. Runs of the same robot differ by about 20 % in their step (more runs, another card),
-so this is a guide for planning, not a measurement.
+program (and by the part already trained for a run cut off that resumes: it is counted whole,
+as a study call on a GPU keeps no replay buffer and starts such a run over). Runs of the same
+robot differ by about 20 % in their step (more runs, another card), so this is a guide for
+planning, not a measurement.
 """
 from __future__ import annotations
 
@@ -30,7 +32,7 @@ class GpuTimings:
 
   env_us: dict[str, list[float]] = dataclasses.field(default_factory=dict)
   compile_s: dict[bool, list[float]] = dataclasses.field(default_factory=dict)
-  devices: set[str] = dataclasses.field(default_factory=set)
+  devices: dict[str, set[str]] = dataclasses.field(default_factory=dict)    # per robot
 
   def minutes(self, robot: str, env_steps: int, held: bool) -> float | None:
     """The estimate of one program (module docstring), or None without a GPU timing of
@@ -44,9 +46,28 @@ class GpuTimings:
 def _read(path: str) -> dict | None:
   try:
     with open(path) as f:
-      return json.load(f)
+      out = json.load(f)
   except (OSError, ValueError):
     return None
+  return out if isinstance(out, dict) else None
+
+
+def _entry(timing: dict, record: dict):
+  """(us per env step, compile s or 0, held, device) of one GPU program's timing, or None for
+  a CPU's, a call that trained nothing, or a record this cannot read."""
+  device = timing.get("device")
+  if not isinstance(device, str) or device.lower().startswith("cpu"):
+    return None
+  try:
+    us, ran = float(timing["us_per_training_step"]), int(timing["periods_this_call"])
+    held = bool((record.get("td3") or {}).get("max_repeat"))
+    k = 1 if held else int(record.get("action_repeat") or 1)
+    compile_s = float(timing.get("compile_s") or 0.0)
+  except (KeyError, TypeError, ValueError, AttributeError):
+    return None
+  if not (ran > 0 and us > 0 and k > 0):
+    return None
+  return us / k, compile_s, held, device
 
 
 def gpu_timings(out: str) -> GpuTimings:
@@ -59,14 +80,12 @@ def gpu_timings(out: str) -> GpuTimings:
     for name in sorted(os.listdir(os.path.join(root, robot))):
       d = os.path.join(root, robot, name)
       timing, record = _read(os.path.join(d, "timing.json")), _read(os.path.join(d, "config.json"))
-      if not timing or not record or str(timing.get("device", "cpu")).lower().startswith("cpu"):
+      got = _entry(timing, record) if timing and record else None
+      if got is None:
         continue
-      if not timing.get("periods_this_call") or not timing.get("us_per_training_step"):
-        continue
-      held = bool(record.get("td3", {}).get("max_repeat"))
-      k = 1 if held else int(record.get("action_repeat", 1))
-      t.env_us.setdefault(robot, []).append(float(timing["us_per_training_step"]) / k)
-      if timing.get("compile_s"):
-        t.compile_s.setdefault(held, []).append(float(timing["compile_s"]))
-      t.devices.add(str(timing["device"]))
+      us, compile_s, held, device = got
+      t.env_us.setdefault(robot, []).append(us)
+      if compile_s > 0:
+        t.compile_s.setdefault(held, []).append(compile_s)
+      t.devices.setdefault(robot, set()).add(device)
   return t

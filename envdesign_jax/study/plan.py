@@ -151,7 +151,8 @@ def describe(sections, robots, s: Settings, only=None) -> str:
   if total[2]:
     lines.append(f"GPU estimate: about {total[0]:.1f} min for the programs of "
                  f"{', '.join(total[2])} (each its compile + env steps x its robot's median "
-                 f"step, from the GPU runs under {s.out} on {', '.join(sorted(timings.devices))};"
+                 f"step, from the GPU runs under {s.out} on "
+                 f"{', '.join(sorted(set().union(*(timings.devices[r] for r in total[2]))))};"
                  " study/estimate.py: an upper bound by up to one compile a program, as most "
                  "compile while another trains)" + missing)
   elif total[1]:

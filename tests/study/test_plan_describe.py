@@ -162,6 +162,12 @@ def test_each_program_gets_a_gpu_estimate_from_the_gpu_runs_there(tmp_path):
   _timed(tmp_path, "hopper", "d", 20.0, 1.0, device="cpu")
   _timed(tmp_path, "hopper", "e", 9e9, 0.0, device="NVIDIA H200")
   os.remove(tmp_path / "runs" / "hopper" / "e" / "timing.json")     # a run cut before any
+  # timings this cannot read are left out, not a crash; another robot's card is not named
+  _timed(tmp_path, "hopper", "f", "fast", 1.0)
+  _timed(tmp_path, "hopper", "g", 1.0, 1.0, device=None)
+  _timed(tmp_path, "hopper", "h", 1.0, 1.0)
+  (tmp_path / "runs" / "hopper" / "h" / "timing.json").write_text("[1, 2]")
+  _timed(tmp_path, "ant", "a", 1.0, 1.0, device="NVIDIA A100")
   secs = [SECTIONS["representation"], SECTIONS["control_frequency"]]
   text = describe(secs, ["hopper", "walker2d"], _settings(tmp_path))
   lines = text.splitlines()
