@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import re
 
 import pandas as pd
 
@@ -101,13 +102,21 @@ def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: 
   info = cache.get(robot, {})
   # an older cache also kept the baseline's absolute "RUN_DIR:SEED" (now pinned in _baseline_actor)
   changed = info.pop("representation", None) is not None
+  # which training of the folder the entry was read from: a folder trained again under the same
+  # name (removed and retrained, or a baseline trained anew from a seeded copy) is read again;
+  # an entry written before it named one is taken for the folder's present training
+  trained = _trained_id(folder.path)
+  if info and "trained" not in info and info.get("folder") == os.path.basename(folder.path):
+    info["trained"], changed = trained, True
   if info.get("folder") != os.path.basename(folder.path) or (need_period and
-                                                             "period" not in info):
+                                                             "period" not in info) \
+          or info.get("trained") != trained:
     stages.check_baseline_first(ref.job, folder)
     try:
-      info = {"folder": os.path.basename(folder.path), "seed": stages.best_seed(ref.job, folder)}
+      info = {"folder": os.path.basename(folder.path), "seed": stages.best_seed(ref.job, folder),
+              "trained": trained}
     except ValueError as e:         # every seed diverged
-      return {"waiting": str(e)}
+      return {"waiting": _rel(e, s)}
     if need_period:
       try:
         info["period"] = stages.gait_period(ref.job, folder, info["seed"])
@@ -174,12 +183,14 @@ def _baseline_actor(s: Settings, robot: str, info: dict, opts: dict,
   return job, ""
 
 
-def _rel(e: Exception, s: Settings) -> str:
-  """``e``'s text with the run folders' paths relative to the study's folder (runs/...), as
-  the status tables name them, not this machine's."""
+def _rel(e, s: Settings) -> str:
+  """``e``'s text (an exception or a str) with the run folders' paths relative to the study's
+  folder (runs/...), as the status tables name them, not this machine's: ``s.out`` replaced
+  where a path starts with it (not inside another path)."""
   text = str(e)
-  for root in sorted({os.path.abspath(s.out), os.path.normpath(s.out)}, key=len, reverse=True):
-    text = text.replace(root + os.sep, "")
+  roots = {os.path.abspath(s.out), os.path.normpath(s.out), s.out.rstrip(os.sep)}
+  for root in sorted(roots, key=len, reverse=True):
+    text = re.sub(r"(?<![\w./-])" + re.escape(root + os.sep), "", text)
   return text
 
 

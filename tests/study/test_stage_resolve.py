@@ -193,7 +193,40 @@ def test_an_older_stage_cache_keeps_its_seed_and_loses_the_absolute_path(tmp_pat
   _resolve(entries, [SECTIONS["representation"]], s)
   pre = next(e for e in entries if e.cond.name == "pre-trained")
   assert pre.job.representation == f"{base}:1@2"
-  assert json.loads(stage.read_text()) == {"hopper": {"folder": "default-aaaa", "seed": 1}}
+  # taken for the folder's present training (no run_info.json here: "")
+  assert json.loads(stage.read_text()) == {"hopper": {"folder": "default-aaaa", "seed": 1,
+                                                      "trained": ""}}
+
+
+def _trained(run_dir, started):
+  with open(os.path.join(run_dir, "run_info.json"), "w") as f:
+    json.dump([{"started_utc": started}], f)
+
+
+def test_a_baseline_trained_again_under_the_same_name_is_read_again(tmp_path):
+  """The stage cache names the training it read (run_info's start): a folder removed and
+  trained again, or a baseline trained anew from a seeded copy of results/, is read again (its
+  best seed here 0, where the cache said 1), not taken from the cache of the earlier one."""
+  base = _folder(tmp_path, "default-aaaa", 3,
+                 returns=lambda c, seed, i: 2.0 if seed == 0 else 1.0)
+  _checkpoint(base, 2, "{}")
+  _trained(base, "2026-12-22T12:00:00+00:00")
+  os.makedirs(tmp_path / "representation")
+  stage = tmp_path / "representation" / "stages.json"
+  old = {"folder": "default-aaaa", "seed": 1, "trained": "2026-12-21T18:00:00+00:00"}
+  stage.write_text(json.dumps({"hopper": old}))
+  s = _settings(tmp_path)
+
+  def pre_trained():
+    entries = _plan([SECTIONS["representation"]], ["hopper"], s)
+    _resolve(entries, [SECTIONS["representation"]], s)
+    return next(e for e in entries if e.cond.name == "pre-trained").job.representation
+  assert pre_trained() == f"{base}:0@2"
+  assert json.loads(stage.read_text()) == {"hopper": {
+      "folder": "default-aaaa", "seed": 0, "trained": "2026-12-22T12:00:00+00:00"}}
+  # the same training: the cache stands (seed 1 kept though seed 0 is better)
+  stage.write_text(json.dumps({"hopper": {**old, "trained": "2026-12-22T12:00:00+00:00"}}))
+  assert pre_trained() == f"{base}:1@2"
 
 
 def _pre_trained_note(out) -> str:
