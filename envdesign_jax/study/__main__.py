@@ -1,6 +1,9 @@
 """python -m envdesign_jax.study SECTION[,SECTION...]|all [--robots R,R] [--budget STEPS]
 [--seeds N] [--out DIR] [--preset full|small] [--max-minutes M] [--conditions NAME,NAME];
---list shows the sections and their conditions.
+--list shows the sections and their conditions. In place of SECTION, PLAN items
+"ROBOT=SECTION[,SECTION...] ROBOT=..." name each robot's own sections (one call for all of them,
+as experiments/gpu/study.sh makes it: a program then compiles while the one before it trains,
+from one robot to the next too).
 
 Defaults: the paper's budget (1M env steps, 10 seeds 0..9, the study's TD3 settings: preset
 full). Several sections named together train together: a run they share (every baseline) is
@@ -23,7 +26,7 @@ import time
 from envdesign_jax.robots import ROBOTS
 from envdesign_jax.study.plan import describe
 from envdesign_jax.study.runner import check_conditions, run_sections
-from envdesign_jax.study.sections import SECTIONS, get_sections
+from envdesign_jax.study.sections import SECTIONS, get_sections, parse_items
 from envdesign_jax.study.train import Settings
 from envdesign_jax.td3 import PRESETS
 
@@ -41,7 +44,8 @@ def list_sections(budget: int) -> str:
 def build_parser() -> argparse.ArgumentParser:
   p = argparse.ArgumentParser(prog="python -m envdesign_jax.study", description=__doc__,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
-  p.add_argument("section", nargs="?", help=f"{', '.join(SECTIONS)}, comma separated, or all")
+  p.add_argument("section", nargs="?", help=f"{', '.join(SECTIONS)}, comma separated, or all; "
+                 "or PLAN items 'ROBOT=SECTION[,SECTION...] ROBOT=...' (no --robots then)")
   p.add_argument("--list", action="store_true", help="list the sections and their conditions")
   p.add_argument("--robots", default=None, help="comma separated (default: each section's own)")
   p.add_argument("--preset", default="full", choices=sorted(PRESETS),
@@ -99,11 +103,17 @@ def main(argv=None) -> int:
   if not args.section:
     p.error("name a section (or all); --list shows them")
   try:
-    sections = get_sections(args.section)
-    robots = [r.strip() for r in args.robots.split(",")] if args.robots else None
-    bad = [r for r in robots or [] if r not in ROBOTS]
-    if bad:
-      raise ValueError(f"unknown robot(s) {bad}; robots: {list(ROBOTS)}")
+    if "=" in args.section:
+      if args.robots:
+        raise ValueError(f"--robots {args.robots!r} with PLAN items {args.section!r}: the "
+                         "items name each robot's sections; give one or the other")
+      sections, robots = parse_items(args.section, ROBOTS)
+    else:
+      sections = get_sections(args.section)
+      robots = [r.strip() for r in args.robots.split(",")] if args.robots else None
+      bad = [r for r in robots or [] if r not in ROBOTS]
+      if bad:
+        raise ValueError(f"unknown robot(s) {bad}; robots: {list(ROBOTS)}")
     if args.max_minutes is not None and not args.max_minutes > 0:
       raise ValueError(f"--max-minutes must be > 0, got {args.max_minutes}")
     s = settings_from_args(args, log=lambda m: print(m, flush=True))

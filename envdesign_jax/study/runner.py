@@ -17,7 +17,7 @@ from envdesign_jax.run.representation import check_pinned
 from envdesign_jax.run.summary import diverged_seeds
 from envdesign_jax.study import report, stages
 from envdesign_jax.study.jobs import Job, job_curves, locate, make_job
-from envdesign_jax.study.sections import BASELINE, PERIOD, Condition, Section
+from envdesign_jax.study.sections import BASELINE, PERIOD, Condition, Section, robots_for
 from envdesign_jax.study.train import Settings, train_jobs
 
 
@@ -35,7 +35,7 @@ class Entry:
 def _plan(sections, robots, s: Settings) -> list[Entry]:
   entries = []
   for sec in sections:
-    for robot in robots or sec.robots:
+    for robot in robots_for(sec, robots):
       for c in sec.conditions(robot, s.config.total_steps):
         job = make_job(robot, c, s.config) if c.stage == 1 else None
         entries.append(Entry(sec.name, robot, c, job))
@@ -52,7 +52,7 @@ def _report_entries(sections, robots, entries, s: Settings) -> list[Entry]:
     planned.setdefault((e.section, e.robot), []).append(e)
   out = []
   for sec in sections:
-    named = robots or sec.robots
+    named = robots_for(sec, robots)
     for robot in dict.fromkeys([*sec.robots, *named]):
       if robot in named:
         out += planned.get((sec.name, robot), [])
@@ -69,7 +69,7 @@ def check_conditions(sections, robots, budget: int, names) -> tuple[str, ...] | 
   ``sections`` on ``robots``: a clear error naming any that none of them has."""
   if names is None:
     return None
-  have = list(dict.fromkeys(c.name for sec in sections for r in robots or sec.robots
+  have = list(dict.fromkeys(c.name for sec in sections for r in robots_for(sec, robots)
                             for c in sec.conditions(r, budget)))
   bad = [n for n in names if n not in have]
   if bad or not names:
@@ -230,7 +230,7 @@ def _testable(folder) -> bool:
 
 def _merge_rows(old: pd.DataFrame, new: pd.DataFrame, robots) -> pd.DataFrame:
   """``new`` (this call's rows) with the rows of ``old`` of robots this call did not handle (the
-  GPU launcher runs one process per robot into the same --out)."""
+  GPU launcher ran one process per robot into the same --out until 2026-12-22)."""
   keep = old[~old.robot.isin(list(robots))] if len(old) and "robot" in old.columns else old
   return pd.concat([keep, new], ignore_index=True) if len(keep) else new
 

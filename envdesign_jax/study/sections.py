@@ -170,3 +170,34 @@ def get_sections(text: str) -> list[Section]:
   if bad or not names:
     raise ValueError(f"unknown section(s) {bad or [text]}; sections: {list(SECTIONS)} or all")
   return [SECTIONS[n] for n in names]
+
+
+def robots_for(sec: Section, robots) -> list[str]:
+  """The robots a call runs ``sec`` on: ``robots`` (one list for every section, or
+  {section name: robots} from PLAN items, parse_items), else the section's own."""
+  if isinstance(robots, dict):
+    return list(robots.get(sec.name, ()))
+  return list(robots or sec.robots)
+
+
+def parse_items(text: str, known_robots) -> tuple[list[Section], dict[str, list[str]]]:
+  """``"robot=section,section robot=section ..."`` (experiments/gpu/study.sh's PLAN) as (the
+  sections in the order first named, {section name: its robots}): one call trains every item,
+  so that a program compiles while the one before it trains across robots too (run.ahead)."""
+  by_sec: dict[str, list[str]] = {}
+  for item in text.split():
+    robot, eq, names = item.partition("=")
+    if not eq or not robot or not names:
+      raise ValueError(f"PLAN item {item!r}: expected ROBOT=SECTION[,SECTION...]")
+    if robot not in known_robots:
+      raise ValueError(f"PLAN item {item!r}: unknown robot {robot!r}; robots: "
+                       f"{list(known_robots)}")
+    for sec in get_sections(names):
+      mine = by_sec.setdefault(sec.name, [])
+      if robot in mine:
+        raise ValueError(f"PLAN item {item!r}: {robot} {sec.name} is named twice")
+      mine.append(robot)
+  if not by_sec:
+    raise ValueError(f"no PLAN items in {text!r}: expected ROBOT=SECTION[,SECTION...] ...")
+  return [SECTIONS[n] for n in by_sec], by_sec
+

@@ -10,7 +10,8 @@
 # (RESTART=1) starts it from zero; only finished runs are kept. Give MAX_MIN room for every
 # run of the PLAN to finish.
 #
-#   PLAN     "robot=section,section robot=section ..." one process per item, run one after another (default below)
+#   PLAN     "robot=section,section robot=section ..." each robot's sections (default below), all
+#            trained by ONE study process (study_launch.sh)
 #   SEEDS    seeds per condition (5)        BUDGET   env steps per run (300000)
 #   MAX_MIN  minutes of training for the whole plan (20)     SEG  evaluations per curve write (2)
 #   EXTRA    more flags for `python -m envdesign_jax.study` (e.g. "--eval-episodes 5")
@@ -19,9 +20,9 @@
 #   NO_SETUP=1  skip the device set-up (a CPU check: W=/tmp/..., OUT=/tmp/..., PY=python)
 #   SEED_FROM   the folder a new work folder starts from (default results; empty: nothing)
 #
-# Processes share nothing: each robot's sections are in ONE process, so a run that several
-# sections ask for (every baseline) is trained once and conditions with one static config are
-# one program. At the end each section's outputs are rewritten over all its robots.
+# One process trains the whole PLAN: a run that several sections ask for (every baseline) is
+# trained once, conditions with one static config are one program, and each next program
+# compiles while one trains, across robots too. Its sections' outputs cover all their robots.
 if [ -z "$NO_SETUP" ]; then source experiments/gpu/common.sh; else W=${W:-/tmp/gpu_study}; fi
 PY=${PY:-python3}
 export PLAN=${PLAN:-"hopper=isd,termination,torque_limits,control_frequency,action_space,representation walker2d=isd,survival_bonus"}

@@ -6,6 +6,8 @@ from __future__ import annotations
 import json
 import os
 
+import pytest
+
 from envdesign_jax.study import SECTIONS, Settings
 from envdesign_jax.study.__main__ import main
 from envdesign_jax.study.jobs import make_job
@@ -131,6 +133,39 @@ def test_the_command_line_plan_trains_and_writes_nothing(tmp_path, capsys):
   assert "ant: 1 program(s) to train" in text
   assert "2 condition(s) x 5 seed(s) = 10 runs, 100000 agent steps" in text
   assert not out.exists()
+
+
+def test_plan_items_name_each_robot_s_own_sections(tmp_path, capsys):
+  """study.sh's PLAN as one call: Hopper's termination (its baseline + infinite bootstrap) and
+  Walker2D's control frequency (its baseline, AR 2-4 held), not Hopper's control frequency nor
+  Walker2D's termination; bad items are refused by name."""
+  from envdesign_jax.robots import ROBOTS
+  from envdesign_jax.study.sections import parse_items
+  secs, robots = parse_items("hopper=termination walker2d=control_frequency,termination "
+                             "ant=termination", ROBOTS)
+  assert [x.name for x in secs] == ["termination", "control_frequency"]
+  assert robots == {"termination": ["hopper", "walker2d", "ant"],
+                    "control_frequency": ["walker2d"]}
+  out = tmp_path / "study"
+  assert main(["hopper=termination walker2d=control_frequency", "--seeds", "5", "--budget",
+               str(BUDGET), "--out", str(out), "--plan"]) == 0
+  text = capsys.readouterr().out
+  assert "plan: termination, control_frequency;" in text
+  train = [x for x in text.splitlines() if x.startswith(("hopper:", "walker2d:", "ant:"))
+           or x.startswith("  train:")]
+  assert [x.split(" [")[1].split("]")[0] if "[" in x else x.split(":")[0] for x in train] == [
+      "hopper", "termination:time limit terminal, termination:infinite bootstrap",
+      "walker2d", "control_frequency:AR=1",
+      "control_frequency:AR=2, control_frequency:AR=3, control_frequency:AR=4"]
+  assert not out.exists()
+  for bad, why in [("hopper", "expected ROBOT=SECTION"), ("robbie=isd", "unknown robot 'robbie'"),
+                   ("hopper=nope", "unknown section"), ("hopper=isd hopper=isd,termination",
+                                                        "hopper isd is named twice")]:
+    with pytest.raises(ValueError, match=why):
+      parse_items(bad, ROBOTS)
+  with pytest.raises(SystemExit):
+    main(["hopper=termination", "--robots", "ant", "--out", str(out), "--plan"])
+  assert "give one or the other" in capsys.readouterr().err
 
 
 def _timed(out, robot, name, us, compile_s, device="NVIDIA H100 80GB HBM3", max_repeat=0,
