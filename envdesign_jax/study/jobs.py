@@ -25,7 +25,7 @@ from envdesign_jax.run.conditions import CURRICULUM_PREFIX
 from envdesign_jax.run.folder import identity_diff, norm
 from envdesign_jax.run.representation import actor_key
 from envdesign_jax.run.sweep import STATIC_ENV_OPTIONS
-from envdesign_jax.study.sections import Condition
+from envdesign_jax.study.sections import BASELINE, PERIOD, Condition
 from envdesign_jax.td3 import STATIC_FIELDS, TRACED_FIELDS, TD3Config
 
 _ENV_DEFAULTS: dict = {}
@@ -121,6 +121,20 @@ def make_job(robot: str, cond: Condition, base: TD3Config) -> Job:
              tuple(sorted((k, tuple(v) if isinstance(v, list) else v)
                           for k, v in static_agent.items())),
              tuple(sorted(traced.items())), cond.representation)
+
+
+# stand-ins for what stage 1 gives a stage-2 condition (the baseline's gait period, its actor)
+PERIOD_STANDIN = 0.5                  # a traced value, not the env's default 1.0: the same
+BASELINE_STANDIN = "<the trained baseline's actor>"     # program as the period found gives
+
+
+def standin_job(robot: str, cond: Condition, base: TD3Config) -> Job:
+  """A stage-2 condition's job with stand-ins for what its trained baseline gives: its static
+  config (the grouping, --plan) and, where it reads no actor of the baseline (phase: the period
+  is a traced factor), its program too (study.train.stage2_ahead compiles it ahead)."""
+  opts = {k: (PERIOD_STANDIN if v == PERIOD else v) for k, v in cond.options.items()}
+  rep = BASELINE_STANDIN if cond.representation == BASELINE else cond.representation
+  return make_job(robot, dataclasses.replace(cond, options=opts, representation=rep), base)
 
 
 def static_form(job: Job, base: TD3Config) -> Job | None:

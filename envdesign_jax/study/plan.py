@@ -12,25 +12,12 @@ on a GPU from the GPU runs under ``--out`` (study.estimate), to size a device ca
 """
 from __future__ import annotations
 
-import dataclasses
 import os
 
 from envdesign_jax.study.estimate import GpuTimings, gpu_timings
-from envdesign_jax.study.jobs import Job, group_jobs, locate, make_job, read_folder
+from envdesign_jax.study.jobs import Job, group_jobs, locate, read_folder, standin_job
 from envdesign_jax.study.runner import _plan, check_conditions
-from envdesign_jax.study.sections import BASELINE, PERIOD
 from envdesign_jax.study.train import Settings, _folder_for
-
-# stand-ins for what stage 1 gives: only the grouping is asked of the jobs they make
-_PERIOD_STANDIN = 1.0
-_BASELINE_STANDIN = "<the trained baseline's actor>"
-
-
-def _standin_job(e, s: Settings) -> Job:
-  opts = {k: (_PERIOD_STANDIN if v == PERIOD else v) for k, v in e.cond.options.items()}
-  rep = _BASELINE_STANDIN if e.cond.representation == BASELINE else e.cond.representation
-  return make_job(e.robot, dataclasses.replace(e.cond, options=opts, representation=rep),
-                  s.config)
 
 
 def _steps(job: Job, s: Settings) -> str:
@@ -114,7 +101,7 @@ def describe(sections, robots, s: Settings, only=None) -> str:
     called = {e.job for e in mine if e.job is not None}
     first = {}                          # job -> its first entry (a shared job named once)
     for e in mine:
-      first.setdefault(e.job if e.job is not None else _standin_job(e, s), e)
+      first.setdefault(e.job if e.job is not None else standin_job(e.robot, e.cond, s.config), e)
     name_of = {j: f"{e.section}:{e.cond.name}" for j, e in first.items()}
     stage1 = [j for j, e in first.items() if e.job is not None]
     located = {j: locate(j, s.out, s.config, s.seeds) for j in stage1}

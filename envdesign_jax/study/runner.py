@@ -12,13 +12,14 @@ import re
 import pandas as pd
 
 from envdesign_jax.run import condition_label, run_info
+from envdesign_jax.run.ahead import Ahead
 from envdesign_jax.run.files import write_json
 from envdesign_jax.run.representation import check_pinned
 from envdesign_jax.run.summary import diverged_seeds
 from envdesign_jax.study import report, stages
 from envdesign_jax.study.jobs import Job, job_curves, locate, make_job
 from envdesign_jax.study.sections import BASELINE, PERIOD, Condition, Section, robots_for
-from envdesign_jax.study.train import Settings, train_jobs
+from envdesign_jax.study.train import Settings, stage2_ahead, train_jobs
 
 
 @dataclasses.dataclass
@@ -353,13 +354,19 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
   def jobs():
     return [e.job for e in entries if e.job is not None and (only is None or e.cond.name in only)]
   taken, trained = {}, set()
-  if train:
-    taken = train_jobs(jobs(), s, trained=trained)
-  everyone = _report_entries(sections, robots, entries, s)
-  _resolve(everyone, sections, s)
-  if train:   # only the jobs the stages have just made possible: no group the first pass took
-    # up (stopped at the deadline, diverged, ...) is taken up again past --max-minutes
-    train_jobs(jobs(), s, skip=taken, trained=trained)
+  ahead = Ahead() if train and s.ahead() else None     # one for both passes: see stage2_ahead
+  try:
+    if train:
+      taken = train_jobs(jobs(), s, trained=trained, ahead=ahead,
+                         then=stage2_ahead(entries, sections, s, only))
+    everyone = _report_entries(sections, robots, entries, s)
+    _resolve(everyone, sections, s)
+    if train:   # only the jobs the stages have just made possible: no group the first pass
+      # took up (stopped at the deadline, diverged, ...) is taken up again past --max-minutes
+      train_jobs(jobs(), s, skip=taken, trained=trained, ahead=ahead)
+  finally:
+    if ahead is not None:
+      ahead.close()
   out = {}
   for sec in sections:
     gen, notes = _generalisation(sec, everyone, s) if sec.generalisation else (None, [])

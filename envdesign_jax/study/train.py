@@ -12,7 +12,15 @@ from envdesign_jax.run import train_run
 from envdesign_jax.run.ahead import Ahead
 from envdesign_jax.run.folder import norm
 from envdesign_jax.run.runner import TrainingDiverged
-from envdesign_jax.study.jobs import Job, folder_name, group_jobs, locate, read_folder
+from envdesign_jax.study.jobs import (
+    Job,
+    folder_name,
+    group_jobs,
+    locate,
+    read_folder,
+    standin_job,
+)
+from envdesign_jax.study.sections import BASELINE
 from envdesign_jax.td3 import TD3Config
 
 MIN_MINUTES = 1.0      # a group is not started with less time than this left
@@ -64,19 +72,50 @@ def _run_args(group: list[Job], s: Settings) -> dict:
               conditions=[dict(j.traced) for j in group], representation=j0.representation)
 
 
-def train_jobs(jobs: list[Job], s: Settings, skip=(), trained: set | None = None) -> dict:
+def _program(group: list[Job]) -> str:
+  """The name a group's program is compiled ahead under: its static config and its number of
+  conditions (what shapes it; the traced values do not), so that a stand-in's compile
+  (stage2_ahead) serves the group that its baseline's results make."""
+  return repr((group[0].group_key, len(group)))
+
+
+def stage2_ahead(entries, sections, s: Settings, only=None) -> list[list[Job]]:
+  """The stage-2 programs that can compile before their baseline is trained: those reading no
+  actor of it (the phase condition: its period is a traced factor, so a stand-in period gives
+  the same program), of robots whose baseline trains in this call (not finished yet), grouped
+  as they will train. ``entries``: study.runner's (section, robot, cond, job: None for stage
+  2)."""
+  ref = {sec.name: sec.reference for sec in sections}
+  base = {(e.section, e.robot): e.job for e in entries if e.cond.name == ref[e.section]}
+  out = []
+  for e in entries:
+    if e.job is not None or e.cond.representation == BASELINE or \
+        (only is not None and e.cond.name not in only):
+      continue
+    b = base.get((e.section, e.robot))
+    f = locate(b, s.out, s.config, s.seeds) if b is not None else None
+    if b is not None and not (f is not None and f.finished):
+      out.append(standin_job(e.robot, e.cond, s.config))
+  return group_jobs(out)
+
+
+def train_jobs(jobs: list[Job], s: Settings, skip=(), trained: set | None = None,
+               ahead: Ahead | None = None, then=()) -> dict:
   """Trains the jobs no finished folder holds, one program per group; returns
   {folder path: "finished" | "stopped" | "not started" | "diverged: ..."} for the groups
   this call took up. Groups whose folder is in ``skip`` (every group an earlier pass of the
   same call took up, whatever its status) are left alone. ``trained``, if given, gets the
-  jobs of every group that trained (any status but "not started")."""
+  jobs of every group that trained (any status but "not started"). On a GPU each next program
+  compiles while one trains (``ahead``: an Ahead shared by the calls of one study call, else
+  one of this call's own), and the groups ``then`` (stage2_ahead) while the last one trains."""
   log = s.log or (lambda *_: None)
   todo = [j for j in dict.fromkeys(jobs)
           if not ((f := locate(j, s.out, s.config, s.seeds)) and f.finished)]
   status = {}
   groups = group_jobs(todo)
   paths = [_folder_for(g, s) for g in groups]
-  ahead = Ahead() if s.ahead() and len(groups) > 1 else None
+  own = ahead is None and s.ahead() and (len(groups) > 1 or bool(then))
+  ahead = Ahead() if own else (ahead if s.ahead() else None)
   try:
     for i, group in enumerate(groups):
       j0, path = group[0], paths[i]
@@ -90,12 +129,15 @@ def train_jobs(jobs: list[Job], s: Settings, skip=(), trained: set | None = None
       log(f"[study] program {i + 1}/{len(groups)}: {j0.robot} {os.path.basename(path)} "
           f"({len(group)} condition(s) x {len(s.seeds)} seed(s))")
       if ahead is not None:
-        note = ahead.wait(path)
+        note = ahead.wait(_program(group))
         if note:
           log(f"[study] program {i + 1}/{len(groups)}: {note}")
         nxt = next((k for k in range(i + 1, len(groups)) if paths[k] not in skip), None)
         if nxt is not None:          # compiles while this one trains
-          ahead.start(paths[nxt], **_run_args(groups[nxt], s))
+          ahead.start(_program(groups[nxt]), **_run_args(groups[nxt], s))
+        else:                        # the last: stage-2 programs that need no trained actor
+          for g in then:
+            ahead.start(_program(g), **_run_args(g, s))
       old = read_folder(path)
       # a checkpoint without the replay buffer cannot resume exactly: such a run starts over
       resume = old is None or old.record.get("checkpoint_buffer", True)
@@ -111,6 +153,6 @@ def train_jobs(jobs: list[Job], s: Settings, skip=(), trained: set | None = None
       if trained is not None:
         trained.update(group)
   finally:
-    if ahead is not None:
+    if own:
       ahead.close()
   return status

@@ -16,7 +16,7 @@ from envdesign_jax.run import ahead as run_ahead
 from envdesign_jax.run import programs, train_run
 from envdesign_jax.study import Settings
 from envdesign_jax.study import train as study_train
-from envdesign_jax.study.jobs import make_job
+from envdesign_jax.study.jobs import folder_name, group_jobs, make_job
 from envdesign_jax.study.sections import Condition
 from envdesign_jax.td3 import TD3Config
 from tests.helpers.runs import RUN_CFG, RUN_KW
@@ -42,7 +42,10 @@ def test_a_run_compiled_ahead_trains_as_one_that_compiled_itself(tmp_path):
   ref = train_run(env, cfg, run_dir=str(tmp_path / "own"), **RUN_KW)
   assert _timing(tmp_path / "own")["compile_s"] > 0
   _forget(cfg)
-  kw = {k: RUN_KW[k] for k in ("seeds", "conditions")}
+  # other values of the traced factors than the run's (a stand-in, as study.train.stage2_ahead
+  # compiles a phase program before its period is known): the same program
+  kw = {"seeds": RUN_KW["seeds"], "conditions": [{"action_scale": 0.7}, {"action_scale": 0.3}]}
+  assert kw["conditions"] != RUN_KW["conditions"]
   # on another thread, as the study does it
   took = []
   t = threading.Thread(target=lambda: took.append(run_ahead.compile_ahead(env, cfg, **kw)))
@@ -118,3 +121,65 @@ def test_the_study_command_line_switches_it():
   assert settings_from_args(p.parse_args(["termination"])).compile_ahead is None
   # auto: on a GPU/TPU, not on a CPU
   assert Settings(TD3Config(), (0,), "x").ahead() is (jax.default_backend() != "cpu")
+
+
+def test_a_phase_program_compiles_before_its_baseline_is_trained(tmp_path, monkeypatch):
+  """Hopper's representation on a GPU: the phase condition's program (its period a traced
+  factor) compiles with a stand-in period WHILE the baseline trains, and the phase run that
+  the trained baseline's period makes finds it compiled (no second compile); the pre-trained
+  one, whose program holds the baseline's actor, is not compiled ahead. A finished baseline,
+  or --conditions without phase, compiles nothing so."""
+  from envdesign_jax.study.jobs import PERIOD_STANDIN, standin_job
+  from envdesign_jax.study.runner import _plan
+  from envdesign_jax.study.sections import SECTIONS
+  events, begun = [], threading.Event()
+
+  def fake_compile(env, config, seeds, env_kwargs=None, conditions=None, representation=None):
+    events.append(("compile", dict(env_kwargs or {}), str(conditions)))
+    begun.set()
+    time.sleep(0.3)
+    return 2.5
+
+  def fake_train(robot, config, seeds, path, env_kwargs=None, conditions=None, **kw):
+    phase = bool((env_kwargs or {}).get("phase"))
+    events.append(("train", phase, str(conditions), phase or begun.wait(timeout=60)))
+    return type("R", (), {"finished": True})()
+  monkeypatch.setattr(run_ahead, "compile_ahead", fake_compile)
+  monkeypatch.setattr(study_train, "train_run", fake_train)
+  cfg = TD3Config(total_steps=600, start_steps=300, eval_every=300)
+  logs = []
+  s = Settings(cfg, (0, 1), str(tmp_path), log=logs.append, compile_ahead=True)
+  rep = [SECTIONS["representation"]]
+  entries = _plan(rep, ["hopper"], s)
+  then = study_train.stage2_ahead(entries, rep, s)
+  phase = next(e.cond for e in entries if e.cond.name == "phase")
+  assert then == [[standin_job("hopper", phase, cfg)]]
+  assert dict(then[0][0].traced) == {"phase_period": PERIOD_STANDIN}
+  assert study_train.stage2_ahead(entries, rep, s, only=("baseline", "pre-trained")) == []
+  a = run_ahead.Ahead()
+  stage1 = [e.job for e in entries if e.job is not None]       # baseline + no contacts
+  study_train.train_jobs(stage1, s, ahead=a, then=then)
+  found = make_job("hopper", dataclasses.replace(
+      phase, options={**phase.options, "phase_period": 0.83}), cfg)
+  study_train.train_jobs([found], s, ahead=a)
+  a.close()
+  assert [e[0] for e in events] == ["compile", "train", "train"]
+  compiles = [e for e in events if e[0] == "compile"]
+  trains = [e for e in events if e[0] == "train"]
+  assert len(compiles) == 1 and compiles[0][1] == {"phase": True}
+  assert compiles[0][2] == str([{"phase_period": PERIOD_STANDIN}])
+  assert trains[0][1] is False and trains[0][3] is True          # overlapped the baseline
+  assert trains[1][1] is True and trains[1][2] == str([{"phase_period": 0.83}])
+  assert sum("compiled ahead in 2.5 s" in x for x in logs) == 1
+  # once the baseline is finished, nothing is compiled ahead of it
+  d = os.path.join(tmp_path, "runs", "hopper", folder_name(group_jobs(stage1)[0], cfg, (0, 1)))
+  os.makedirs(d)
+  with open(os.path.join(d, "config.json"), "w") as f:
+    json.dump({**stage1[0].record(cfg, (0, 1)),
+               "conditions": [dict(j.traced) for j in stage1]}, f)
+  labels = ["default", "contact_flags=0.0"]
+  pd.DataFrame([{"env_steps": 300 * i, "seed": sd, "condition": c, "test_return": 1.0}
+                for i in range(3) for c in labels for sd in (0, 1)]).to_csv(
+      os.path.join(d, "curves.csv"), index=False)
+  assert study_train.stage2_ahead(_plan(rep, ["hopper"], s), rep, s) == []
+
