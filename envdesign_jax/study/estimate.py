@@ -6,17 +6,17 @@ many runs it holds (experiments/gpu/README.md); an estimate is therefore
 
     compile + env steps x (the robot's median microseconds per env step)
 
-with both medians taken over the timing.json of every run folder under ``<out>/runs`` that a
+with the step the median over the timing.json of every run folder under ``<out>/runs`` that a
 GPU trained: per env step = ``us_per_training_step`` / the env's action_repeat (1 for a held
 program, which steps by env steps: td3.repeat), and the compile (init and step-0 evaluation
 included) the largest one recorded for a program of the same kind (held or not), as the
 compiles of older records left the init out. Every program is counted with its compile: the
 first of a call and each pre-trained program compile before they train, the others (the phase
-program too: study.train.stage2_ahead) compile while the one before them trains (run.ahead),
-so the sum is an upper bound by up to one compile a program (and by the part already trained for a run cut off that resumes: it is counted whole,
-as a study call on a GPU keeps no replay buffer and starts such a run over). Runs of the same
-robot differ by about 20 % in their step (more runs, another card), so this is a guide for
-planning, not a measurement.
+program too: study.train.stage2_ahead) compile while the one before them trains (run.ahead), so
+the sum is an upper bound by up to one compile a program (and by the part already trained for a
+run cut off that resumes: it is counted whole, as a study call on a GPU keeps no replay buffer
+and starts such a run over). Runs of the same robot differ by about 20 % in their step (more
+runs, another card), so this is a guide for planning, not a measurement.
 """
 from __future__ import annotations
 
