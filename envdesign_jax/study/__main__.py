@@ -27,7 +27,7 @@ from envdesign_jax.robots import ROBOTS
 from envdesign_jax.study.plan import describe
 from envdesign_jax.study.runner import check_conditions, run_sections
 from envdesign_jax.study.sections import SECTIONS, get_sections, parse_items
-from envdesign_jax.study.train import Settings
+from envdesign_jax.study.train import ProgramsFailed, Settings
 from envdesign_jax.td3 import PRESETS
 
 
@@ -127,8 +127,13 @@ def main(argv=None) -> int:
     return 0
   command = "python -m envdesign_jax.study " + " ".join(
       shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))
-  run_sections(sections, robots, s, command, train=not args.report_only, only=only)
-  print(f"wrote {', '.join(f'{s.out}/{sec.name}' for sec in sections)} and {s.out}/STUDY.md")
+  wrote = f"wrote {', '.join(f'{s.out}/{sec.name}' for sec in sections)} and {s.out}/STUDY.md"
+  try:
+    run_sections(sections, robots, s, command, train=not args.report_only, only=only)
+  except ProgramsFailed as e:
+    print(f"{wrote}; these programs failed (their errors above): {e}", file=sys.stderr)
+    return 1
+  print(wrote)
   return 0
 
 

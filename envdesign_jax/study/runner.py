@@ -19,7 +19,7 @@ from envdesign_jax.run.summary import diverged_seeds
 from envdesign_jax.study import report, stages
 from envdesign_jax.study.jobs import Job, job_curves, locate, make_job
 from envdesign_jax.study.sections import BASELINE, PERIOD, Condition, Section, robots_for
-from envdesign_jax.study.train import Settings, stage2_ahead, train_jobs
+from envdesign_jax.study.train import ProgramsFailed, Settings, stage2_ahead, train_jobs
 
 
 @dataclasses.dataclass
@@ -353,7 +353,7 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
 
   def jobs():
     return [e.job for e in entries if e.job is not None and (only is None or e.cond.name in only)]
-  taken, trained = {}, set()
+  taken, again, trained = {}, {}, set()
   ahead = Ahead() if train and s.ahead() else None     # one for both passes: see stage2_ahead
   try:
     if train:
@@ -363,7 +363,7 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
     _resolve(everyone, sections, s)
     if train:   # only the jobs the stages have just made possible: no group the first pass
       # took up (stopped at the deadline, diverged, ...) is taken up again past --max-minutes
-      train_jobs(jobs(), s, skip=taken, trained=trained, ahead=ahead)
+      again = train_jobs(jobs(), s, skip=taken, trained=trained, ahead=ahead)
   finally:
     if ahead is not None:
       ahead.close()
@@ -379,4 +379,7 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
                          trained=mine, gen_notes=notes)
     out[sec.name] = (curves, status)
   report.write_study(s.out)
+  failed = {p: v for p, v in {**taken, **again}.items() if v.startswith("failed")}
+  if failed:
+    raise ProgramsFailed("; ".join(f"{os.path.relpath(p, s.out)}: {v}" for p, v in failed.items()))
   return out

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import time
+import traceback
 
 import jax
 
@@ -24,6 +25,11 @@ from envdesign_jax.study.sections import BASELINE
 from envdesign_jax.td3 import TD3Config
 
 MIN_MINUTES = 1.0      # a group is not started with less time than this left
+
+
+class ProgramsFailed(RuntimeError):
+  """Programs of a study call that raised (not diverged): run_sections trains the others and
+  writes every section first, then raises this, naming them."""
 
 
 @dataclasses.dataclass
@@ -83,18 +89,19 @@ def stage2_ahead(entries, sections, s: Settings, only=None) -> list[list[Job]]:
   """The stage-2 programs that can compile before their baseline is trained: those reading no
   actor of it (the phase condition: its period is a traced factor, so a stand-in period gives
   the same program), of robots whose baseline trains in this call (not finished yet), grouped
-  as they will train. ``entries``: study.runner's (section, robot, cond, job: None for stage
-  2)."""
+  as they will train: those whose baseline this call trains (in ``only``, if given) and has
+  not finished. ``entries``: study.runner's (section, robot, cond, job: None for stage 2)."""
   ref = {sec.name: sec.reference for sec in sections}
   base = {(e.section, e.robot): e.job for e in entries if e.cond.name == ref[e.section]}
+  called = {e.job for e in entries if e.job is not None and (only is None or e.cond.name in only)}
   out = []
   for e in entries:
     if e.job is not None or e.cond.representation == BASELINE or \
         (only is not None and e.cond.name not in only):
       continue
     b = base.get((e.section, e.robot))
-    f = locate(b, s.out, s.config, s.seeds) if b is not None else None
-    if b is not None and not (f is not None and f.finished):
+    f = locate(b, s.out, s.config, s.seeds) if b in called else None
+    if b in called and not (f is not None and f.finished):
       out.append(standin_job(e.robot, e.cond, s.config))
   return group_jobs(out)
 
@@ -150,6 +157,10 @@ def train_jobs(jobs: list[Job], s: Settings, skip=(), trained: set | None = None
       except TrainingDiverged as e:
         log(f"[study] {path}: {e}")
         status[path] = f"diverged: {e}"
+      except Exception as e:  # noqa: BLE001 - the other programs still train (run_sections
+        # raises it again once every section is written: ProgramsFailed)
+        log(f"[study] {path}: failed:\n{traceback.format_exc()}")
+        status[path] = f"failed: {type(e).__name__}: {e}"
       if trained is not None:
         trained.update(group)
   finally:

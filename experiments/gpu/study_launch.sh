@@ -2,9 +2,12 @@
 # section,section ..." as `python -m envdesign_jax.study "$PLAN"` takes them), within MAX_MIN
 # minutes, so that each next program compiles while one trains from one robot to the next too
 # (run.ahead; until 2026-12-22 one process ran per item, each compiling its first program in
-# front of its training: 162 s for Walker2D's held program that lease). Every section's outputs
-# are written by that process over all the robots that ran it; only if it fails are they
-# rewritten section by section (--report-only) from what finished. Then $W/study.done.
+# front of its training: 162 s for Walker2D's held program that lease). Its order: every item's
+# first-stage programs in PLAN order, then the stage-2 ones (phase, pre-trained) in PLAN order,
+# then the cross-tests (isd, torque_limits: about a minute a robot, after MAX_MIN) and every
+# section's outputs over all the robots that ran it. A program that raises does not stop the
+# others (the process then exits 1 after writing the sections); if the process fails anyway,
+# the sections are rewritten one by one (--report-only) from what finished. Then study.done.
 S=$1; W=$(dirname $S)
 ARGS="--seeds $SEEDS --budget $BUDGET --out $S --segment-evals $SEG --no-buffer-checkpoints $EXTRA"
 if ! $PY -m envdesign_jax.study "$PLAN" $ARGS --max-minutes $MAX_MIN >> $W/logs/study_plan.log 2>&1; then

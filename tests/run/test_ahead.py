@@ -42,9 +42,10 @@ def test_a_run_compiled_ahead_trains_as_one_that_compiled_itself(tmp_path):
   ref = train_run(env, cfg, run_dir=str(tmp_path / "own"), **RUN_KW)
   assert _timing(tmp_path / "own")["compile_s"] > 0
   _forget(cfg)
-  # other values of the traced factors than the run's (a stand-in, as study.train.stage2_ahead
-  # compiles a phase program before its period is known): the same program
-  kw = {"seeds": RUN_KW["seeds"], "conditions": [{"action_scale": 0.7}, {"action_scale": 0.3}]}
+  # other values of the traced factors than the run's, one left out (its default): the same
+  # program (study.train.stage2_ahead compiles a phase program with a stand-in period so, and a
+  # period found equal to the env's default is left out of its job's condition)
+  kw = {"seeds": RUN_KW["seeds"], "conditions": [{}, {"action_scale": 0.3}]}
   assert kw["conditions"] != RUN_KW["conditions"]
   # on another thread, as the study does it
   took = []
@@ -156,6 +157,8 @@ def test_a_phase_program_compiles_before_its_baseline_is_trained(tmp_path, monke
   assert then == [[standin_job("hopper", phase, cfg)]]
   assert dict(then[0][0].traced) == {"phase_period": PERIOD_STANDIN}
   assert study_train.stage2_ahead(entries, rep, s, only=("baseline", "pre-trained")) == []
+  # phase named, but not its baseline: this call cannot train the phase run
+  assert study_train.stage2_ahead(entries, rep, s, only=("no contacts", "phase")) == []
   a = run_ahead.Ahead()
   stage1 = [e.job for e in entries if e.job is not None]       # baseline + no contacts
   study_train.train_jobs(stage1, s, ahead=a, then=then)

@@ -186,6 +186,28 @@ def test_a_program_stopped_by_the_deadline_is_not_taken_up_again(tmp_path, monke
   assert len(calls) == 1 and 0 < calls[0][1] <= 10
 
 
+def test_a_program_that_fails_does_not_stop_the_others(tmp_path, monkeypatch, capsys):
+  """PLAN items in one call (study.sh): Hopper's termination program raises (not a divergence);
+  Walker2D's still trains, every section is written, and the call then fails naming Hopper's
+  program (exit status 1), so nothing of the rest is lost to one robot's error."""
+  calls = []
+
+  def train(robot, config, seeds, path, **kw):
+    calls.append(robot)
+    if robot == "hopper":
+      raise RuntimeError("out of memory (a stand-in)")
+    return types.SimpleNamespace(finished=False)
+  monkeypatch.setattr(study_train, "train_run", train)
+  code = study_main(["hopper=termination walker2d=termination", "--budget", "400", "--seeds",
+                     "2", "--start-steps", "200", "--eval-every", "200", "--out", str(tmp_path)])
+  assert code == 1 and calls == ["hopper", "walker2d"]
+  err = capsys.readouterr().err
+  assert "runs/hopper/default-" in err and "RuntimeError: out of memory (a stand-in)" in err
+  readme = (tmp_path / "termination" / "README.md").read_text()
+  assert "| walker2d | infinite bootstrap | not started |" in readme
+  assert (tmp_path / "STUDY.md").exists()
+
+
 TINY_ARGS = ["--robots", "hopper", "--budget", "400", "--seeds", "2", "--start-steps", "200",
              "--eval-every", "200", "--eval-episodes", "2", "--hidden", "16,16",
              "--segment-evals", "1"]
