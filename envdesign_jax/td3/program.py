@@ -230,7 +230,7 @@ class TD3:
     agent, closs = critic_update(self.nets, ap, state.agent, batch, k_noise)
     stats = {**state.stats, "closs_sum": state.stats["closs_sum"] + closs,
              "closs_count": state.stats["closs_count"] + 1.0}
-    agent, stats = _keep_if(random, (state.agent, state.stats), (agent, stats))
+    agent, stats = repeat_lib.keep_if(random, (state.agent, state.stats), (agent, stats))
     return state.replace(agent=agent, stats=stats), batch
 
   def _group(self, state: RunnerState, first_step, tp, ap: AgentParams):
@@ -244,7 +244,7 @@ class TD3:
     agent, aloss = actor_update(self.nets, ap, state.agent, last)
     stats = {**state.stats, "aloss_sum": state.stats["aloss_sum"] + aloss,
              "aloss_count": state.stats["aloss_count"] + 1.0}
-    agent, stats = _keep_if(random, (state.agent, state.stats), (agent, stats))
+    agent, stats = repeat_lib.keep_if(random, (state.agent, state.stats), (agent, stats))
     return state.replace(agent=agent, stats=stats)
 
   def run_period(self, state: RunnerState, period, train_params=None, eval_params=None,
@@ -280,11 +280,6 @@ class TD3:
     state, metrics = jax.lax.scan(body, state, jnp.arange(self.n_periods, dtype=jnp.int32))
     metrics = jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), first, metrics)
     return TrainOutput(state, metrics)
-
-
-def _keep_if(pred, old, new):
-  """``old`` where ``pred`` (a bool scalar) else ``new``, leaf by leaf: a select, no branch."""
-  return jax.tree.map(lambda a, b: jnp.where(pred, a, b), old, new)
 
 
 def make_train(config: TD3Config, env: Env, train_params=None, eval_params=None,

@@ -84,7 +84,9 @@ def repeat_of(ap) -> jax.Array:
   return jnp.round(ap.repeat).astype(jnp.int32)
 
 
-def _keep_if(pred, old, new):
+def keep_if(pred, old, new):
+  """``old`` where ``pred`` (a bool scalar) else ``new``, leaf by leaf: a select, no branch
+  (td3.program's step keeps its start-phase state so too)."""
   return jax.tree.map(lambda a, b: jnp.where(pred, a, b), old, new)
 
 
@@ -127,10 +129,10 @@ def env_step(td3, state, tp, ap):
   agent, closs = critic_update(td3.nets, ap, state.agent, batch, k_noise)
   learn = fin & ~random
   new_st = {**st, "closs_sum": st["closs_sum"] + closs, "closs_count": st["closs_count"] + 1.0}
-  agent, st = _keep_if(learn, (agent, new_st), (state.agent, st))
+  agent, st = keep_if(learn, (agent, new_st), (state.agent, st))
   agent2, aloss = actor_update(td3.nets, ap, agent, batch)
   new_st = {**st, "aloss_sum": st["aloss_sum"] + aloss, "aloss_count": st["aloss_count"] + 1.0}
-  agent, st = _keep_if(learn & ((n + 1) % pf == 0), (agent2, new_st), (agent, st))
+  agent, st = keep_if(learn & ((n + 1) % pf == 0), (agent2, new_st), (agent, st))
   hold = Hold(pos=jnp.where(fin, 0, h.pos + 1), env_steps=h.env_steps + 1, action=action,
               obs=obs0, k_batch=k_batch, k_noise=k_noise, carry=carry)
   return state.replace(agent=agent, buffer=buf, env_state=env_state, key=key,
