@@ -12,6 +12,7 @@ on a GPU from the GPU runs under ``--out`` (study.estimate), to size a device ca
 """
 from __future__ import annotations
 
+import dataclasses
 import os
 
 from envdesign_jax.study.estimate import GpuTimings, gpu_timings
@@ -67,18 +68,43 @@ def _todo_state(group, located, s: Settings) -> str:
   return "not started"
 
 
-def _estimate(group, s: Settings, timings: GpuTimings, total: list) -> str:
-  """"; about M min on a GPU" for ``group``'s program, added to ``total``: [minutes, robots
-  with no GPU timing, robots estimated]."""
-  cfg = group[0].config(s.config)
-  m = timings.minutes(group[0].robot, cfg.total_steps, bool(cfg.max_repeat))
-  if m is None:
-    total[1].add(group[0].robot)
-    return ""
-  total[0] += m
-  if group[0].robot not in total[2]:
-    total[2].append(group[0].robot)
-  return f"; about {m:.1f} min on a GPU"
+@dataclasses.dataclass
+class _Estimates:
+  """The GPU estimates of a plan's programs (study.estimate): their sum, the robots estimated
+  (in order) and those with no GPU timing."""
+
+  timings: GpuTimings
+  minutes: float = 0.0
+  robots: list = dataclasses.field(default_factory=list)
+  untimed: set = dataclasses.field(default_factory=set)
+
+  def of(self, group, s: Settings) -> str:
+    """"; about M min on a GPU" for ``group``'s program (counted in the sum), or ""."""
+    robot, cfg = group[0].robot, group[0].config(s.config)
+    m = self.timings.minutes(robot, cfg.total_steps, bool(cfg.max_repeat))
+    if m is None:
+      self.untimed.add(robot)
+      return ""
+    self.minutes += m
+    if robot not in self.robots:
+      self.robots.append(robot)
+    return f"; about {m:.1f} min on a GPU"
+
+  def line(self, out: str) -> str | None:
+    """The plan's last line: the sum, the cards it comes from and the robots it leaves out."""
+    missing = (f"; none for {', '.join(sorted(self.untimed))}: no GPU timing of it there"
+               if self.untimed else "")
+    if self.robots:
+      cards = sorted(set().union(*(self.timings.devices[r] for r in self.robots)))
+      return (f"GPU estimate: about {self.minutes:.1f} min for the programs of "
+              f"{', '.join(self.robots)} (each its compile + env steps x its robot's median "
+              f"step, from the GPU runs under {out} on {', '.join(cards)}; study/estimate.py: "
+              "an upper bound by up to one compile a program, as most compile while another "
+              "trains)" + missing)
+    if self.untimed:
+      return (f"GPU estimate: none (no run folder of {', '.join(sorted(self.untimed))} under "
+              f"{out} was trained on a GPU)")
+    return None
 
 
 def _names(group, name_of) -> str:
@@ -95,7 +121,7 @@ def describe(sections, robots, s: Settings, only=None) -> str:
   lines = [f"plan: {', '.join(sec.name for sec in sections)}; {n_seeds} seed(s) x "
            f"{s.config.total_steps} env steps per run; under {s.out}"]
   todo_programs = todo_runs = waiting_programs = 0
-  timings, total = gpu_timings(s.out), [0.0, set(), []]
+  est = _Estimates(gpu_timings(s.out))
   for robot in dict.fromkeys(e.robot for e in entries):
     mine = [e for e in entries if e.robot == robot]
     called = {e.job for e in mine if e.job is not None}
@@ -114,14 +140,14 @@ def describe(sections, robots, s: Settings, only=None) -> str:
       state = _todo_state(group, located, s)
       lines.append(f"  train: {len(group)} condition(s) x {n_seeds} seed(s) = "
                    f"{len(group) * n_seeds} runs, {_steps(group[0], s)} "
-                   f"[{_names(group, name_of)}]: {state}{_estimate(group, s, timings, total)}")
+                   f"[{_names(group, name_of)}]: {state}{est.of(group, s)}")
       todo_programs, todo_runs = todo_programs + 1, todo_runs + len(group) * n_seeds
     for group in later:
       lines.append(f"  after the baseline: {len(group)} condition(s) x {n_seeds} seed(s), "
                    f"{_steps(group[0], s)} [{_names(group, name_of)}]: "
                    + _baseline_state([e for e in planned if e.robot == robot], called,
                                      sections, first[group[0]].section, s)
-                   + _estimate(group, s, timings, total))
+                   + est.of(group, s))
       waiting_programs += 1
     by_folder: dict[str, list[Job]] = {}
     for j in done:
@@ -133,16 +159,6 @@ def describe(sections, robots, s: Settings, only=None) -> str:
                "cut off is not looked for here: its job is known only once the baseline's "
                "period or actor is read); each program costs about the same whatever its runs "
                "on a GPU (experiments/gpu/README.md)")
-  missing = f"; none for {', '.join(sorted(total[1]))}: no GPU timing of it there" \
-      if total[1] else ""
-  if total[2]:
-    lines.append(f"GPU estimate: about {total[0]:.1f} min for the programs of "
-                 f"{', '.join(total[2])} (each its compile + env steps x its robot's median "
-                 f"step, from the GPU runs under {s.out} on "
-                 f"{', '.join(sorted(set().union(*(timings.devices[r] for r in total[2]))))};"
-                 " study/estimate.py: an upper bound by up to one compile a program, as most "
-                 "compile while another trains)" + missing)
-  elif total[1]:
-    lines.append(f"GPU estimate: none (no run folder of {', '.join(sorted(total[1]))} under "
-                 f"{s.out} was trained on a GPU)")
+  if (last := est.line(s.out)) is not None:
+    lines.append(last)
   return "\n".join(lines)
