@@ -123,9 +123,10 @@ def make_job(robot: str, cond: Condition, base: TD3Config) -> Job:
              tuple(sorted(traced.items())), cond.representation)
 
 
-# stand-ins for what stage 1 gives a stage-2 condition (the baseline's gait period, its actor)
-PERIOD_STANDIN = 0.5                  # a traced value, not the env's default 1.0: the same
-BASELINE_STANDIN = "<the trained baseline's actor>"     # program as the period found gives
+# stand-ins for what stage 1 gives a stage-2 condition: the baseline's gait period (a traced
+# value, not the env's default 1.0, so the job keeps it as the period found is kept) and actor
+PERIOD_STANDIN = 0.5
+BASELINE_STANDIN = "<the trained baseline's actor>"
 
 
 def standin_job(robot: str, cond: Condition, base: TD3Config) -> Job:

@@ -86,22 +86,23 @@ def _program(group: list[Job]) -> str:
 
 
 def stage2_ahead(entries, sections, s: Settings, only=None) -> list[list[Job]]:
-  """The stage-2 programs that can compile before their baseline is trained: those reading no
-  actor of it (the phase condition: its period is a traced factor, so a stand-in period gives
-  the same program), of robots whose baseline trains in this call (not finished yet), grouped
-  as they will train: those whose baseline this call trains (in ``only``, if given) and has
-  not finished. ``entries``: study.runner's (section, robot, cond, job: None for stage 2)."""
+  """The stage-2 programs that can compile before their baseline is trained, grouped as they
+  will train: those reading no actor of it (the phase condition: its period is a traced factor,
+  so a stand-in period gives the same program) whose baseline this call trains (in ``only``, if
+  given) and has not finished. ``entries``: study.runner's (section, robot, cond, job: None
+  for stage 2)."""
+  def named(e):
+    return only is None or e.cond.name in only
   ref = {sec.name: sec.reference for sec in sections}
   base = {(e.section, e.robot): e.job for e in entries if e.cond.name == ref[e.section]}
-  called = {e.job for e in entries if e.job is not None and (only is None or e.cond.name in only)}
+  called = {e.job for e in entries if e.job is not None and named(e)}
   out = []
   for e in entries:
-    if e.job is not None or e.cond.representation == BASELINE or \
-        (only is not None and e.cond.name not in only):
-      continue
     b = base.get((e.section, e.robot))
-    f = locate(b, s.out, s.config, s.seeds) if b in called else None
-    if b in called and not (f is not None and f.finished):
+    if e.job is not None or e.cond.representation == BASELINE or not named(e) or b not in called:
+      continue
+    f = locate(b, s.out, s.config, s.seeds)
+    if f is None or not f.finished:
       out.append(standin_job(e.robot, e.cond, s.config))
   return group_jobs(out)
 
