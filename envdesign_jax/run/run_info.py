@@ -70,7 +70,9 @@ def git_state(root: str = SOURCE_ROOT) -> dict:
   and the first changed paths. All None when ``root`` is no such checkout (an installed wheel;
   a venv inside some repository, whose site-packages are not tracked) or git is missing; only
   there, commit is $ENVDESIGN_COMMIT where that is set (checkout stays None: nothing checked it).
-  A real checkout always wins over the variable."""
+  A real checkout always wins over the variable; where both are there and name other commits
+  (a device's copy of a working tree beside a git folder it did not update), "given" keeps
+  the variable's, so that the record shows both."""
   none = {"commit": os.environ.get(COMMIT_ENV) or None, "dirty": None, "changes": None,
           "checkout": None}
   try:
@@ -81,8 +83,12 @@ def git_state(root: str = SOURCE_ROOT) -> dict:
     return none
   changes = [ln[3:] for ln in status.splitlines()
              if ln and (not ln.startswith("??") or ln[3:].startswith("envdesign_jax/"))]
-  return {"commit": commit, "dirty": bool(changes), "changes": changes[:_MAX_CHANGES],
-          "checkout": root}
+  out = {"commit": commit, "dirty": bool(changes), "changes": changes[:_MAX_CHANGES],
+         "checkout": root}
+  given = os.environ.get(COMMIT_ENV)
+  if given and not commit.startswith(given):
+    out["given"] = given
+  return out
 
 
 # the checkout's state when this module was imported, i.e. of the code this process runs

@@ -34,7 +34,15 @@ def commit() -> str:
     return f"unknown (no git checkout; set ${run_info.COMMIT_ENV})"
   if g["checkout"] is None:
     return f"{g['commit']} (given by ${run_info.COMMIT_ENV}; no git checkout)"
-  return g["commit"] + (" (dirty: uncommitted changes)" if g["dirty"] else "")
+  return _commit_text(g)
+
+
+def _commit_text(g: dict) -> str:
+  """A git record's sha, whether it was dirty, and the $ENVDESIGN_COMMIT of the call where
+  that named another commit (run_info.git_state's "given")."""
+  return (g.get("commit") or "unknown") \
+      + (" (dirty: uncommitted changes)" if g.get("dirty") else "") \
+      + (f" (the call's ${run_info.COMMIT_ENV}: {g['given']})" if g.get("given") else "")
 
 
 def provenance(out: str, status: list[dict]) -> dict:
@@ -45,9 +53,7 @@ def provenance(out: str, status: list[dict]) -> dict:
   commits, devices = [], []
   for folder in dict.fromkeys(r["folder"] for r in status if r.get("folder")):
     for rec in run_info.read(os.path.join(out, folder)):
-      g = rec.get("git") or {}
-      c = g.get("commit") or "unknown"
-      commits.append(c + (" (dirty: uncommitted changes)" if g.get("dirty") else ""))
+      commits.append(_commit_text(rec.get("git") or {}))
       devices += [f"{d['platform']}:{d['kind']}" for d in rec.get("devices", [])]
   if not commits:
     return {}

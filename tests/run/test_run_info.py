@@ -69,7 +69,10 @@ def test_envdesign_commit_is_used_only_where_there_is_no_checkout(tmp_path, chec
   assert run_info.git_state(str(tmp_path / "nowhere")) == {
       "commit": "abc123", "dirty": None, "changes": None, "checkout": None}
   root, commit = checkout
-  assert run_info.git_state(str(root))["commit"] == commit            # the checkout wins
+  state = run_info.git_state(str(root))
+  assert state["commit"] == commit and state["given"] == "abc123"      # the checkout wins
+  monkeypatch.setenv(run_info.COMMIT_ENV, commit[:12])                 # the same commit
+  assert "given" not in run_info.git_state(str(root))
 
 
 def test_a_run_records_every_call_and_keeps_the_first(tmp_path, monkeypatch):

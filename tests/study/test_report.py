@@ -296,6 +296,11 @@ def test_readme_and_findings_name_the_commit_and_card_that_trained_the_runs(tmp_
   assert prov == {"commits": ["aaa111", "bbb222 (dirty: uncommitted changes)"],
                   "devices": ["gpu:NVIDIA H100 80GB HBM3"]}
   assert report.provenance(str(tmp_path), status[-1:]) == {}      # nothing trained yet
+  # a device's copy whose git folder lagged its tree: the call's $ENVDESIGN_COMMIT is named too
+  info("runs/hopper/c", [{"git": {"commit": "aaa111", "dirty": True, "given": "ccc333"}}])
+  assert report.provenance(str(tmp_path), [{**status[0], "folder": "runs/hopper/c"}]) == {
+      "commits": ["aaa111 (dirty: uncommitted changes) (the call's $ENVDESIGN_COMMIT: ccc333)"],
+      "devices": []}
 
   df = _curves({**{("base", s): [0.0] * 5 for s in range(3)},
                 **{("up", s): [10.0] * 5 for s in range(3)}})
