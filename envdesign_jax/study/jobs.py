@@ -20,7 +20,13 @@ import os
 import pandas as pd
 
 from envdesign_jax.factors import EnvConfig
-from envdesign_jax.run import condition_label, curriculum_specs, group_conditions, make_env
+from envdesign_jax.run import (
+  condition_label,
+  curriculum_specs,
+  group_conditions,
+  make_env,
+  run_info,
+)
 from envdesign_jax.run.conditions import CURRICULUM_PREFIX
 from envdesign_jax.run.folder import identity_diff, norm
 from envdesign_jax.run.representation import actor_key
@@ -279,14 +285,28 @@ def scan(out: str, robot: str) -> list[Folder]:
   return sorted([f for f in found if f is not None], key=lambda f: not f.finished)
 
 
+def trained_id(path: str) -> str:
+  """Which training a run folder holds: when its first call started (run_info.json restarts
+  when a run is replaced, not when it resumes); "" without a record."""
+  records = run_info.read(path)
+  return str(records[0].get("started_utc", "")) if records else ""
+
+
 def locate(job: Job, out: str, base: TD3Config, seeds) -> Folder | None:
   """The folder holding ``job`` (a finished one if any, else the furthest along), or None; a
-  job is also found in a folder of its static form (static_form: held, no contacts)."""
+  job is also found in a folder of its static form (static_form: held, no contacts). Of
+  several that hold it as far, the one trained first (trained_id; then by name): a later
+  copy, such as a baseline trained again as a stage's source (its checkpoints), does not
+  move what the sections report."""
   forms = [job] + [f for f in [static_form(job, base)] if f is not None]
   found = [f for f in scan(out, job.robot) if any(f.holds(j, base, seeds) for j in forms)]
+  if not found:
+    return None
   # a finished run of the job's own form before one of its static form
-  return max(found, key=lambda f: (f.finished, f.holds(job, base, seeds), f.n_evals)) \
-      if found else None
+  rank = {f.path: (f.finished, f.holds(job, base, seeds), f.n_evals) for f in found}
+  best = max(rank.values())
+  return min((f for f in found if rank[f.path] == best),
+             key=lambda f: (trained_id(f.path), os.path.basename(f.path)))
 
 
 def job_curves(job: Job, folder: Folder) -> pd.DataFrame:

@@ -11,14 +11,21 @@ import re
 
 import pandas as pd
 
-from envdesign_jax.run import condition_label, run_info
+from envdesign_jax.run import condition_label
 from envdesign_jax.run.ahead import Ahead
 from envdesign_jax.run.files import write_json
 from envdesign_jax.run.representation import check_pinned
 from envdesign_jax.run.summary import diverged_seeds
 from envdesign_jax.study import report, stages
-from envdesign_jax.study.jobs import Job, job_curves, locate, make_job
-from envdesign_jax.study.sections import BASELINE, PERIOD, Condition, Section, robots_for
+from envdesign_jax.study.jobs import Job, job_curves, locate, make_job, read_folder, trained_id
+from envdesign_jax.study.sections import (
+  ALL_ROBOTS,
+  BASELINE,
+  PERIOD,
+  Condition,
+  Section,
+  robots_for,
+)
 from envdesign_jax.study.train import ProgramsFailed, Settings, stage2_ahead, train_jobs
 
 
@@ -45,16 +52,16 @@ def _plan(sections, robots, s: Settings) -> list[Entry]:
 
 def _report_entries(sections, robots, entries, s: Settings) -> list[Entry]:
   """What the outputs cover, section by section in each section's robot order: the planned
-  ``entries`` and, where ``robots`` names only some robots, the entries of every other robot of
-  the section that has a run of it under ``s.out`` already (a call for some robots rewrites a
-  section's outputs over every robot it has results for, not over those robots alone)."""
+  ``entries`` and the entries of every other robot (the section's own, then any other, as
+  Hopper's survival bonus) that has a run of it under ``s.out`` already: a call for some
+  robots rewrites a section's outputs over every robot it has results for, not those alone."""
   planned: dict[tuple, list[Entry]] = {}
   for e in entries:
     planned.setdefault((e.section, e.robot), []).append(e)
   out = []
   for sec in sections:
     named = robots_for(sec, robots)
-    for robot in dict.fromkeys([*sec.robots, *named]):
+    for robot in dict.fromkeys([*sec.robots, *named, *ALL_ROBOTS]):
       if robot in named:
         out += planned.get((sec.name, robot), [])
         continue
@@ -92,8 +99,10 @@ def _read_json(path: str) -> dict:
 
 def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: bool) -> dict:
   """{"folder", "seed", "period"...} of the section's trained baseline on ``robot`` (cached in
-  <section>/stages.json) with its "job" and located "run" folder (not cached), or {"waiting":
-  why} while the baseline is not finished."""
+  <section>/stages.json) with its "job" and "run" folder (not cached), or {"waiting": why}
+  while the baseline is not finished. The run is the cached folder while it still holds that
+  finished training (a source trained again beside the baseline that locate reports, since
+  results/ keeps no checkpoints), else the located one."""
   ref = next(e for e in entries if e.section == sec.name and e.robot == robot
              and e.cond.name == sec.reference)
   folder = locate(ref.job, s.out, s.config, s.seeds)
@@ -101,12 +110,17 @@ def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: 
     return {"waiting": f"its stage needs the finished {sec.reference!r} run first"}
   cache = _read_json(_stage_file(s, sec.name))
   info = cache.get(robot, {})
+  if info.get("folder") not in (None, os.path.basename(folder.path)) and "trained" in info:
+    kept = read_folder(os.path.join(s.out, "runs", robot, info["folder"]))
+    if kept is not None and kept.finished and kept.holds(ref.job, s.config, s.seeds) \
+            and trained_id(kept.path) == info["trained"]:
+      folder = kept
   # an older cache also kept the baseline's absolute "RUN_DIR:SEED" (now pinned in _baseline_actor)
   changed = info.pop("representation", None) is not None
   # which training of the folder the entry was read from: a folder trained again under the same
   # name (removed and retrained, or a baseline trained anew from a seeded copy) is read again;
   # an entry written before it named one is taken for the folder's present training
-  trained = _trained_id(folder.path)
+  trained = trained_id(folder.path)
   if info and "trained" not in info and info.get("folder") == os.path.basename(folder.path):
     info["trained"], changed = trained, True
   if info.get("folder") != os.path.basename(folder.path) or (need_period and
@@ -204,7 +218,7 @@ def _cached_rows(old: pd.DataFrame, robot: str, folder: str, conditions, want: i
   """The cached generalisation rows of ``conditions`` of ``robot`` tested from run folder
   ``folder`` (a basename: it hashes the config, budget and seeds) with test starts of ``draw``,
   or None unless all ``want`` are there (a cache written before the folder column, or by
-  another budget, is redone). ``trained``: the folder's training (_trained_id); rows of an
+  another budget, is redone). ``trained``: the folder's training (jobs.trained_id); rows of an
   earlier training under the same name are redone, rows cached before they named theirs are
   taken as this one's."""
   if not len(old) or "folder" not in old.columns:
@@ -214,13 +228,6 @@ def _cached_rows(old: pd.DataFrame, robot: str, folder: str, conditions, want: i
   if "trained" in have.columns:
     have = have[have.trained.fillna(trained).astype(str) == trained]
   return have if len(have) == want else None
-
-
-def _trained_id(path: str) -> str:
-  """Which training a run folder holds: when its first call started (run_info.json restarts
-  when a run is replaced, not when it resumes); "" without a record."""
-  records = run_info.read(path)
-  return str(records[0].get("started_utc", "")) if records else ""
 
 
 def _testable(folder) -> bool:
@@ -258,7 +265,7 @@ def _generalisation(sec: Section, entries, s: Settings) -> tuple[pd.DataFrame | 
     for e in mine:
       f = locate(e.job, s.out, s.config, s.seeds)
       if f is not None and f.finished:
-        done.setdefault(f.path, (f, [], _trained_id(f.path)))[1].append(e)
+        done.setdefault(f.path, (f, [], trained_id(f.path)))[1].append(e)
 
     def cached(f, es, trained, draw):
       return _cached_rows(old, robot, os.path.basename(f.path), [e.cond.name for e in es],

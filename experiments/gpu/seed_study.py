@@ -4,7 +4,10 @@ copies SRC's sections whose findings.json was written for seeds 0..SEEDS-1 x BUD
 (a section of other settings would mix its rows and commands into this plan's report) and
 SRC/runs/<robot>/ of every robot whose PLAN item names no section with a stage that needs the
 trained baseline's policies (representation, or all): the committed runs keep no checkpoints,
-so such a robot starts from nothing and its baseline trains again. Prints what it left out.
+so such a robot starts from nothing and its baseline trains again, as the stage's source. Back
+in results/ beside the committed baseline, that copy stays the stage's source (its
+stages.json entry) and every section reports the copy trained first (study.jobs.locate).
+Prints what it left out.
 Standard library only (the device's python3 runs it before any set-up)."""
 import json
 import os

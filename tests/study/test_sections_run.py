@@ -5,6 +5,7 @@ traced schedules); the others are marked slow (several programs of minutes of co
 two cores, or the ISD generalisation table)."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import shutil
@@ -113,6 +114,21 @@ def test_a_call_for_another_robot_keeps_the_robots_with_results(termination, tmp
   assert [f["robot"] for f in fj["findings"]] == ["hopper"]
   assert fj["missing"] == ["walker2d time limit terminal: not started",
                            "walker2d infinite bootstrap: not started"]
+
+
+def test_a_robot_beyond_the_section_s_own_keeps_its_results(termination, tmp_path):
+  """A section run on a robot it does not list (Hopper's survival bonus, where the paper ran
+  Walker2D only): a later report of the section's own robots still covers that robot's
+  finished runs, after its own (here termination listed for Walker2D alone)."""
+  out = tmp_path / "study"
+  shutil.copytree(termination, out)
+  before = pd.read_csv(out / "termination" / "table.csv")
+  walker_only = dataclasses.replace(SECTIONS["termination"], robots=("walker2d",))
+  run_sections([walker_only], None, _settings(out), "cmd report", train=False)
+  pd.testing.assert_frame_equal(pd.read_csv(out / "termination" / "table.csv"), before)
+  fj = json.load(open(out / "termination" / "findings.json"))
+  assert [f["robot"] for f in fj["findings"]] == ["hopper"]
+  assert fj["missing"][0] == "walker2d time limit terminal: not started"
 
 
 def test_only_the_sections_a_call_trained_record_its_command(termination, tmp_path, monkeypatch):

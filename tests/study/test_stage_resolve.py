@@ -276,3 +276,50 @@ def test_the_trained_controller_is_never_a_diverged_seed(tmp_path):
     with pytest.raises(ValueError, match="every seed of default diverged"):
       best_seed(ref.job, locate(ref.job, s.out, TINY, SEEDS))
     assert "every seed of default diverged" in _pre_trained_note(out)
+
+
+def _baseline_job():
+  ref = next(c for c in SECTIONS["representation"].conditions("hopper", 400)
+             if c.name == "baseline")
+  return make_job("hopper", ref, TINY)
+
+
+def test_of_two_finished_copies_of_a_job_the_first_trained_is_reported(tmp_path):
+  """A baseline trained again (a stage's source with checkpoints, beside the committed one)
+  does not move what the sections report: locate takes the copy trained first, whatever the
+  folders' names; without records, the first by name."""
+  late = _folder(tmp_path, "default-aaaa", 3)
+  early = _folder(tmp_path, "default-zzzz", 3, conditions=("default", "infinite_bootstrap=1.0"))
+  job = _baseline_job()
+  assert locate(job, str(tmp_path), TINY, SEEDS).path == late       # no records: by name
+  _trained(late, "2026-12-22T15:00:00+00:00")
+  _trained(early, "2026-12-21T18:00:00+00:00")
+  assert locate(job, str(tmp_path), TINY, SEEDS).path == early
+  shutil.rmtree(early)
+  assert locate(job, str(tmp_path), TINY, SEEDS).path == late
+
+
+def test_the_stage_source_stays_the_cached_copy_of_the_baseline(tmp_path):
+  """Where results/ holds the baseline without checkpoints and a copy trained later as the
+  stage's source (stages.json names it), the stage-2 jobs pin the source's actor while the
+  reported baseline stays the first; a cache whose training is not that folder's falls back to
+  the reported one, whose policies cannot be read here."""
+  first = _folder(tmp_path, "default-zzzz", 3)
+  source = _folder(tmp_path, "default-aaaa", 3)
+  _trained(first, "2026-12-21T18:00:00+00:00")
+  _trained(source, "2026-12-22T15:00:00+00:00")
+  _checkpoint(source, 2, "{}")
+  os.makedirs(tmp_path / "representation")
+  stage = tmp_path / "representation" / "stages.json"
+  cached = {"folder": "default-aaaa", "seed": 1, "trained": "2026-12-22T15:00:00+00:00"}
+  stage.write_text(json.dumps({"hopper": cached}))
+  s = _settings(tmp_path)
+  assert locate(_baseline_job(), s.out, TINY, SEEDS).path == first
+  entries = _plan([SECTIONS["representation"]], ["hopper"], s)
+  _resolve(entries, [SECTIONS["representation"]], s)
+  pre = next(e for e in entries if e.cond.name == "pre-trained")
+  assert pre.note == "" and pre.job.representation == f"{source}:1@2"
+  assert json.loads(stage.read_text()) == {"hopper": cached}
+  stage.write_text(json.dumps({"hopper": {**cached, "trained": "2026-12-20T00:00:00+00:00"}}))
+  note = _pre_trained_note(tmp_path)
+  assert "cannot be read" in note and "default-zzzz" in note
