@@ -52,9 +52,10 @@ def _plan(sections, robots, s: Settings) -> list[Entry]:
 
 def _report_entries(sections, robots, entries, s: Settings) -> list[Entry]:
   """What the outputs cover, section by section in each section's robot order: the planned
-  ``entries`` and the entries of every other robot (the section's own, then any other, as
-  Hopper's survival bonus) that has a run of it under ``s.out`` already: a call for some
-  robots rewrites a section's outputs over every robot it has results for, not those alone."""
+  ``entries`` and the entries of every other robot that has a run of it under ``s.out``
+  already (the section's own robots, then any other with a run of a condition besides the
+  reference, as Hopper's survival bonus): a call for some robots rewrites a section's outputs
+  over every robot it has results for, not over those robots alone."""
   planned: dict[tuple, list[Entry]] = {}
   for e in entries:
     planned.setdefault((e.section, e.robot), []).append(e)
@@ -65,9 +66,9 @@ def _report_entries(sections, robots, entries, s: Settings) -> list[Entry]:
       if robot in named:
         out += planned.get((sec.name, robot), [])
         continue
-      mine = _plan([sec], [robot], s)
-      if any(e.job is not None and locate(e.job, s.out, s.config, s.seeds) is not None
-             for e in mine):
+      mine = _plan([sec], [robot], s)       # beyond its own robots, not by the shared baseline
+      if any(e.job is not None and (robot in sec.robots or e.cond.name != sec.reference)
+             and locate(e.job, s.out, s.config, s.seeds) is not None for e in mine):
         out += mine
   return out
 
