@@ -17,7 +17,8 @@ A call that finds the run finished writes nothing. Each record holds:
     git                         {"commit", "dirty", "changes", "checkout"} of the git checkout the
                                 package was imported from, as it was at import; all None when
                                 it is not one (an installed wheel), except commit, which is
-                                then $ENVDESIGN_COMMIT where that is set (COMMIT_ENV)
+                                then $ENVDESIGN_COMMIT where that is set (COMMIT_ENV); "given":
+                                that variable where it names another commit than the checkout
     packages                    versions of the packages the numbers depend on (None: absent)
     env                         XLA_FLAGS and the other JAX / XLA settings of the environment
     jax_config                  the jax.config values that change numerics or compilation

@@ -287,17 +287,20 @@ def scan(out: str, robot: str) -> list[Folder]:
 
 def trained_id(path: str) -> str:
   """Which training a run folder holds: when its first call started (run_info.json restarts
-  when a run is replaced, not when it resumes); "" without a record."""
-  records = run_info.read(path)
+  when a run is replaced, not when it resumes); "" without a record or with one unreadable."""
+  try:
+    records = run_info.read(path)
+  except (OSError, ValueError):
+    return ""
   return str(records[0].get("started_utc", "")) if records else ""
 
 
 def locate(job: Job, out: str, base: TD3Config, seeds) -> Folder | None:
   """The folder holding ``job`` (a finished one if any, else the furthest along), or None; a
   job is also found in a folder of its static form (static_form: held, no contacts). Of
-  several that hold it as far, the one trained first (trained_id; then by name): a later
-  copy, such as a baseline trained again as a stage's source (its checkpoints), does not
-  move what the sections report."""
+  several that hold it as far, the one trained first (trained_id, a folder without a record
+  first; then by name): a later copy, such as a baseline trained again as a stage's source
+  (stage_source), does not move what the sections report."""
   forms = [job] + [f for f in [static_form(job, base)] if f is not None]
   found = [f for f in scan(out, job.robot) if any(f.holds(j, base, seeds) for j in forms)]
   if not found:
@@ -305,8 +308,22 @@ def locate(job: Job, out: str, base: TD3Config, seeds) -> Folder | None:
   # a finished run of the job's own form before one of its static form
   rank = {f.path: (f.finished, f.holds(job, base, seeds), f.n_evals) for f in found}
   best = max(rank.values())
-  return min((f for f in found if rank[f.path] == best),
-             key=lambda f: (trained_id(f.path), os.path.basename(f.path)))
+  tied = [f for f in found if rank[f.path] == best]
+  return tied[0] if len(tied) == 1 else \
+      min(tied, key=lambda f: (trained_id(f.path), os.path.basename(f.path)))
+
+
+def stage_source(job: Job, out: str, base: TD3Config, seeds, cached: dict) -> Folder | None:
+  """The folder a later stage reads the policies of ``job`` (its section's baseline) from:
+  the one its stages.json entry ``cached`` names while that holds ``job`` finished (a copy
+  trained again for its checkpoints, beside the one locate reports), else locate's."""
+  folder = locate(job, out, base, seeds)
+  name = cached.get("folder")
+  if folder is not None and folder.finished and name and name != os.path.basename(folder.path):
+    kept = read_folder(os.path.join(out, "runs", job.robot, name))
+    if kept is not None and kept.finished and kept.holds(job, base, seeds):
+      return kept
+  return folder
 
 
 def job_curves(job: Job, folder: Folder) -> pd.DataFrame:

@@ -16,8 +16,8 @@ import dataclasses
 import os
 
 from envdesign_jax.study.estimate import GpuTimings, gpu_timings
-from envdesign_jax.study.jobs import Job, group_jobs, locate, read_folder, standin_job
-from envdesign_jax.study.runner import _plan, check_conditions
+from envdesign_jax.study.jobs import Job, group_jobs, locate, read_folder, stage_source, standin_job
+from envdesign_jax.study.runner import _plan, _read_json, _stage_file, check_conditions
 from envdesign_jax.study.train import Settings, _folder_for
 
 
@@ -37,7 +37,8 @@ def _baseline_state(everything, called, sections, section: str, s: Settings) -> 
   ``everything``: the robot's entries before --conditions; ``called``: the jobs it keeps."""
   ref_name = next(sec.reference for sec in sections if sec.name == section)
   ref = next(e for e in everything if e.section == section and e.cond.name == ref_name)
-  f = locate(ref.job, s.out, s.config, s.seeds)
+  f = stage_source(ref.job, s.out, s.config, s.seeds,      # runner._baseline_info's folder
+                   _read_json(_stage_file(s, section)).get(ref.robot, {}))
   if (f is None or not f.finished) and ref.job not in called:
     return (f"its baseline ({ref_name!r}) is not finished and not in --conditions: it cannot "
             "train in this call")

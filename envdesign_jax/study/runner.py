@@ -17,7 +17,7 @@ from envdesign_jax.run.files import write_json
 from envdesign_jax.run.representation import check_pinned
 from envdesign_jax.run.summary import diverged_seeds
 from envdesign_jax.study import report, stages
-from envdesign_jax.study.jobs import Job, job_curves, locate, make_job, read_folder, trained_id
+from envdesign_jax.study.jobs import Job, job_curves, locate, make_job, stage_source, trained_id
 from envdesign_jax.study.sections import (
   ALL_ROBOTS,
   BASELINE,
@@ -66,8 +66,12 @@ def _report_entries(sections, robots, entries, s: Settings) -> list[Entry]:
       if robot in named:
         out += planned.get((sec.name, robot), [])
         continue
-      mine = _plan([sec], [robot], s)       # beyond its own robots, not by the shared baseline
-      if any(e.job is not None and (robot in sec.robots or e.cond.name != sec.reference)
+      if robot not in sec.robots and not os.path.isdir(os.path.join(s.out, "runs", robot)):
+        continue
+      mine = _plan([sec], [robot], s)
+      ref = next(e.job for e in mine if e.cond.name == sec.reference)
+      # beyond the section's own robots, a run of its reference (the shared baseline) is not one
+      if any(e.job is not None and (robot in sec.robots or e.job != ref)
              and locate(e.job, s.out, s.config, s.seeds) is not None for e in mine):
         out += mine
   return out
@@ -101,21 +105,16 @@ def _read_json(path: str) -> dict:
 def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: bool) -> dict:
   """{"folder", "seed", "period"...} of the section's trained baseline on ``robot`` (cached in
   <section>/stages.json) with its "job" and "run" folder (not cached), or {"waiting": why}
-  while the baseline is not finished. The run is the cached folder while it still holds that
-  finished training (a source trained again beside the baseline that locate reports, since
-  results/ keeps no checkpoints), else the located one."""
+  while the baseline is not finished. The run is jobs.stage_source's: the cached folder while
+  it holds the baseline finished (a copy trained again for its checkpoints, beside the one
+  the sections report), else the located one."""
   ref = next(e for e in entries if e.section == sec.name and e.robot == robot
              and e.cond.name == sec.reference)
-  folder = locate(ref.job, s.out, s.config, s.seeds)
-  if folder is None or not folder.finished:
-    return {"waiting": f"its stage needs the finished {sec.reference!r} run first"}
   cache = _read_json(_stage_file(s, sec.name))
   info = cache.get(robot, {})
-  if info.get("folder") not in (None, os.path.basename(folder.path)) and "trained" in info:
-    kept = read_folder(os.path.join(s.out, "runs", robot, info["folder"]))
-    if kept is not None and kept.finished and kept.holds(ref.job, s.config, s.seeds) \
-            and trained_id(kept.path) == info["trained"]:
-      folder = kept
+  folder = stage_source(ref.job, s.out, s.config, s.seeds, info)
+  if folder is None or not folder.finished:
+    return {"waiting": f"its stage needs the finished {sec.reference!r} run first"}
   # an older cache also kept the baseline's absolute "RUN_DIR:SEED" (now pinned in _baseline_actor)
   changed = info.pop("representation", None) is not None
   # which training of the folder the entry was read from: a folder trained again under the same

@@ -96,6 +96,17 @@ def test_finished_cut_off_and_checkpointless_runs_are_told_apart(tmp_path):
   _folder(tmp_path / "ck", "hopper", "default-cccc", 21, checkpoints=True)
   text = describe([SECTIONS["representation"]], ["hopper"], _settings(tmp_path / "ck"))
   assert text.count("its baseline is finished") == 2
+  # a copy trained again with its checkpoints beside the checkpointless one: the stage cache
+  # names it, so --plan reads it as the real call does (runner._baseline_info), while the
+  # finished baseline that the sections report stays default-aaaa
+  _folder(tmp_path, "hopper", "default-eeee", 21, checkpoints=True, no_contacts=True)
+  os.makedirs(tmp_path / "representation")
+  (tmp_path / "representation" / "stages.json").write_text(
+      json.dumps({"hopper": {"folder": "default-eeee", "seed": 0, "trained": ""}}))
+  lines = describe([SECTIONS["representation"]], ["hopper"], _settings(tmp_path)).splitlines()
+  assert "  finished in default-aaaa: [representation:baseline]" in lines
+  assert sum("its baseline is finished" in x for x in lines
+             if x.startswith("  after the baseline:")) == 2
 
 
 def test_a_run_cut_off_in_another_grouping_is_not_resumed(tmp_path):

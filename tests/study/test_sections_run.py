@@ -129,6 +129,13 @@ def test_a_robot_beyond_the_section_s_own_keeps_its_results(termination, tmp_pat
   fj = json.load(open(out / "termination" / "findings.json"))
   assert [f["robot"] for f in fj["findings"]] == ["hopper"]
   assert fj["missing"][0] == "walker2d time limit terminal: not started"
+  # Hopper's only run of torque_limits is its reference (lambda = 1, the shared baseline):
+  # that alone does not bring Hopper into a section that does not list it
+  walker_torque = dataclasses.replace(SECTIONS["torque_limits"], robots=("walker2d",))
+  run_sections([walker_torque], None, _settings(out), "cmd report", train=False)
+  fj = json.load(open(out / "torque_limits" / "findings.json"))
+  assert fj["findings"] == [] and all(m.startswith("walker2d ") for m in fj["missing"])
+  assert "hopper" not in (out / "torque_limits" / "README.md").read_text()
 
 
 def test_only_the_sections_a_call_trained_record_its_command(termination, tmp_path, monkeypatch):

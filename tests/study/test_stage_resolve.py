@@ -302,7 +302,8 @@ def test_of_two_finished_copies_of_a_job_the_first_trained_is_reported(tmp_path)
 def test_the_stage_source_stays_the_cached_copy_of_the_baseline(tmp_path):
   """Where results/ holds the baseline without checkpoints and a copy trained later as the
   stage's source (stages.json names it), the stage-2 jobs pin the source's actor while the
-  reported baseline stays the first; a cache whose training is not that folder's falls back to
+  reported baseline stays the first; the source trained again under its name is read again (the
+  seeds tie: seed 0); a cached folder that no longer holds the finished baseline gives way to
   the reported one, whose policies cannot be read here."""
   first = _folder(tmp_path, "default-zzzz", 3)
   source = _folder(tmp_path, "default-aaaa", 3)
@@ -315,11 +316,19 @@ def test_the_stage_source_stays_the_cached_copy_of_the_baseline(tmp_path):
   stage.write_text(json.dumps({"hopper": cached}))
   s = _settings(tmp_path)
   assert locate(_baseline_job(), s.out, TINY, SEEDS).path == first
-  entries = _plan([SECTIONS["representation"]], ["hopper"], s)
-  _resolve(entries, [SECTIONS["representation"]], s)
-  pre = next(e for e in entries if e.cond.name == "pre-trained")
-  assert pre.note == "" and pre.job.representation == f"{source}:1@2"
+
+  def pre_trained():
+    entries = _plan([SECTIONS["representation"]], ["hopper"], s)
+    _resolve(entries, [SECTIONS["representation"]], s)
+    pre = next(e for e in entries if e.cond.name == "pre-trained")
+    assert pre.note == ""
+    return pre.job.representation
+  assert pre_trained() == f"{source}:1@2"
   assert json.loads(stage.read_text()) == {"hopper": cached}
   stage.write_text(json.dumps({"hopper": {**cached, "trained": "2026-12-20T00:00:00+00:00"}}))
+  assert pre_trained() == f"{source}:0@2"
+  assert json.loads(stage.read_text()) == {"hopper": {**cached, "seed": 0}}
+  shutil.rmtree(source)
+  _folder(tmp_path, "default-aaaa", 2)                     # cut off: not finished
   note = _pre_trained_note(tmp_path)
   assert "cannot be read" in note and "default-zzzz" in note
