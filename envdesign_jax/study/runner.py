@@ -69,7 +69,7 @@ def _report_entries(sections, robots, entries, s: Settings) -> list[Entry]:
       if robot not in sec.robots and not os.path.isdir(os.path.join(s.out, "runs", robot)):
         continue
       mine = _plan([sec], [robot], s)
-      ref = next(e.job for e in mine if e.cond.name == sec.reference)
+      ref = next((e.job for e in mine if e.cond.name == sec.reference), None)
       # beyond the section's own robots, a run of its reference (the shared baseline) is not one
       if any(e.job is not None and (robot in sec.robots or e.job != ref)
              and locate(e.job, s.out, s.config, s.seeds) is not None for e in mine):
