@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import shlex
 import sys
 import time
@@ -74,6 +75,9 @@ def build_parser() -> argparse.ArgumentParser:
   p.add_argument("--plan", action="store_true",
                  help="print the programs this call would train (what is missing under --out) "
                       "and what is finished; train and write nothing")
+  p.add_argument("--timings-from", default=None, metavar="DIR",
+                 help="--plan's GPU estimates from the run folders under DIR/runs (default "
+                      "--out), e.g. the folder a device's work folder was seeded from")
   return p
 
 
@@ -120,10 +124,17 @@ def main(argv=None) -> int:
     only = None if args.conditions is None else tuple(
         n.strip() for n in args.conditions.split(",") if n.strip())
     check_conditions(sections, robots, s.config.total_steps, only)
+    if args.timings_from is not None and not args.plan:
+      raise ValueError(f"--timings-from {args.timings_from!r} is for --plan's estimates: "
+                       "give --plan too")
+    if args.timings_from is not None and not os.path.isdir(os.path.join(args.timings_from,
+                                                                         "runs")):
+      raise ValueError(f"--timings-from {args.timings_from!r}: no runs/ folder there (the "
+                       "GPU timings are read from DIR/runs/<robot>/<run>/timing.json)")
   except ValueError as e:
     p.error(str(e))
   if args.plan:
-    print(describe(sections, robots, s, only=only))
+    print(describe(sections, robots, s, only=only, timings_from=args.timings_from))
     return 0
   command = "python -m envdesign_jax.study " + " ".join(
       shlex.quote(a) for a in (sys.argv[1:] if argv is None else argv))

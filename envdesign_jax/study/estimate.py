@@ -10,13 +10,15 @@ with the step the median over the timing.json of every run folder under ``<out>/
 GPU trained: per env step = ``us_per_training_step`` / the env's action_repeat (1 for a held
 program, which steps by env steps: td3.repeat), and the compile (init and step-0 evaluation
 included) the largest one recorded for a program of the same kind (held or not), as the
-compiles of older records left the init out. Every program is counted with its compile: the
-first of a call and each pre-trained program compile before they train, the others (the phase
-program too: study.train.stage2_ahead) compile while the one before them trains (run.ahead), so
-the sum is an upper bound by up to one compile a program (and by the part already trained for a
-run cut off that resumes: it is counted whole, as a study call on a GPU keeps no replay buffer
-and starts such a run over). Runs of the same robot differ by about 20 % in their step (more
-runs, another card), so this is a guide for planning, not a measurement.
+compiles of older records left the init out. Each program's estimate counts its compile, so
+their sum is an upper bound by up to one compile a program (and by the part already trained for
+a run cut off that resumes: it is counted whole, as a study call on a GPU keeps no replay buffer
+and starts such a run over). ``GpuTimings.as_called`` lays the compiles out as one call runs
+them (study.train, run.ahead): only the call's first program, and a second-pass program that
+reads its baseline's actor and has no program training before it, compile in front of their
+training; every other compiles while the one before it trains, and shows only where it takes
+longer than that training. Runs of the same robot differ by about 20 % in their step (more runs,
+another card), so this is a guide for planning, not a measurement.
 """
 from __future__ import annotations
 
@@ -24,6 +26,18 @@ import dataclasses
 import json
 import os
 import statistics
+
+
+@dataclasses.dataclass(frozen=True)
+class Program:
+  """One program of a call, as GpuTimings.as_called counts it: its robot, env steps, whether it
+  holds its runs' actions (td3.repeat), and ``early``: a stage-2 program that compiles before
+  its baseline is trained (study.train.stage2_ahead: the phase condition)."""
+
+  robot: str
+  env_steps: int
+  held: bool = False
+  early: bool = False
 
 
 @dataclasses.dataclass
@@ -34,13 +48,50 @@ class GpuTimings:
   compile_s: dict[bool, list[float]] = dataclasses.field(default_factory=dict)
   devices: dict[str, set[str]] = dataclasses.field(default_factory=dict)    # per robot
 
+  def _compile(self, held: bool) -> float:
+    return max(self.compile_s.get(held) or self.compile_s.get(not held) or [0.0])
+
+  def _train(self, robot: str, env_steps: int) -> float:
+    return env_steps * statistics.median(self.env_us[robot]) * 1e-6
+
   def minutes(self, robot: str, env_steps: int, held: bool) -> float | None:
     """The estimate of one program (module docstring), or None without a GPU timing of
     ``robot``."""
     if not self.env_us.get(robot):
       return None
-    compiles = self.compile_s.get(held) or self.compile_s.get(not held) or [0.0]
-    return (max(compiles) + env_steps * statistics.median(self.env_us[robot]) * 1e-6) / 60.0
+    return (self._compile(held) + self._train(robot, env_steps)) / 60.0
+
+  def as_called(self, first: list[Program], second: list[Program]) -> float | None:
+    """Minutes for one study call to train ``first`` (its first pass) and then ``second``
+    (the stage-2 programs), in that order, with the compiles laid out as study.train does on
+    a GPU: the call's first program compiles before it trains; from then on one background
+    thread (run.ahead) compiles, one program at a time, the next program while one trains, and
+    the ``early`` stage-2 programs (study.train.stage2_ahead) while the first pass's last
+    trains; a program whose compile was not started ahead (the second pass's first, where it
+    reads its baseline's actor) compiles before it trains. None without a GPU timing of every
+    robot."""
+    order = [*first, *second]
+    if not order or any(not self.env_us.get(p.robot) for p in order):
+      return None
+    ready: dict[int, float] = {}          # program (index) -> when its compile is done
+    free = clock = 0.0                    # when the background thread is free; the call's time
+
+    def ahead(i: int, at: float):
+      nonlocal free
+      if i not in ready:
+        ready[i] = free = max(at, free) + self._compile(order[i].held)
+    for i, p in enumerate(order):
+      start = max(clock, ready[i]) if i in ready else clock + self._compile(p.held)
+      if i + 1 < len(first):
+        ahead(i + 1, start)
+      elif i + 1 == len(first):           # the first pass's last: the early stage-2 programs
+        for k, q in enumerate(second):
+          if q.early:
+            ahead(len(first) + k, start)
+      elif i + 1 < len(order):
+        ahead(i + 1, start)
+      clock = start + self._train(p.robot, p.env_steps)
+    return clock / 60.0
 
 
 def _read(path: str) -> dict | None:

@@ -15,10 +15,10 @@ from __future__ import annotations
 import dataclasses
 import os
 
-from envdesign_jax.study.estimate import GpuTimings, gpu_timings
+from envdesign_jax.study.estimate import GpuTimings, Program, gpu_timings
 from envdesign_jax.study.jobs import Job, group_jobs, locate, read_folder, stage_source, standin_job
 from envdesign_jax.study.runner import _plan, _read_json, _stage_file, check_conditions
-from envdesign_jax.study.train import Settings, _folder_for
+from envdesign_jax.study.train import Settings, _folder_for, _program, stage2_ahead
 
 
 def _steps(job: Job, s: Settings) -> str:
@@ -91,17 +91,19 @@ class _Estimates:
       self.robots.append(robot)
     return f"; about {m:.1f} min on a GPU"
 
-  def line(self, out: str) -> str | None:
-    """The plan's last line: the sum, the cards it comes from and the robots it leaves out."""
+  def line(self, out: str, called: float | None) -> str | None:
+    """The plan's last line: the sum, the cards it comes from and the robots it leaves out;
+    ``called``: the minutes as one call lays the compiles out (GpuTimings.as_called)."""
     missing = (f"; none for {', '.join(sorted(self.untimed))}: no GPU timing of it there"
                if self.untimed else "")
     if self.robots:
       cards = sorted(set().union(*(self.timings.devices[r] for r in self.robots)))
-      return (f"GPU estimate: about {self.minutes:.1f} min for the programs of "
-              f"{', '.join(self.robots)} (each its compile + env steps x its robot's median "
-              f"step, from the GPU runs under {out} on {', '.join(cards)}; study/estimate.py: "
-              "an upper bound by up to one compile a program, as most compile while another "
-              "trains)" + missing)
+      lead = (f"about {called:.1f} min as one call trains them, in this order, each compile "
+              f"but the first behind the training before it; at most {self.minutes:.1f} min"
+              if called is not None else f"at most {self.minutes:.1f} min")
+      return (f"GPU estimate: {lead} for the programs of {', '.join(self.robots)} (each "
+              "its compile + env steps x its robot's median step, from the GPU runs under "
+              f"{out} on {', '.join(cards)}; study/estimate.py)" + missing)
     if self.untimed:
       return (f"GPU estimate: none (no run folder of {', '.join(sorted(self.untimed))} under "
               f"{out} was trained on a GPU)")
@@ -112,9 +114,28 @@ def _names(group, name_of) -> str:
   return ", ".join(name_of[j] for j in group)
 
 
-def describe(sections, robots, s: Settings, only=None) -> str:
+def _as_called(planned, entries, sections, s: Settings, only, waiting) -> list[list[Program]]:
+  """The call's programs in the order it trains them (runner.run_sections): the first pass's
+  groups over every robot, then the stage-2 groups that can train (``waiting``: those), the
+  ``early`` ones marked (train.stage2_ahead)."""
+  def program(group, early=False):
+    cfg = group[0].config(s.config)
+    return Program(group[0].robot, cfg.total_steps, bool(cfg.max_repeat), early)
+  stage1 = [e.job for e in entries if e.job is not None]
+  todo = [j for j in dict.fromkeys(stage1)
+          if not ((f := locate(j, s.out, s.config, s.seeds)) and f.finished)]
+  early = {_program(g) for g in stage2_ahead(planned, sections, s, only)}
+  second = [g for g in group_jobs([standin_job(e.robot, e.cond, s.config)
+                                   for e in entries if e.job is None]) if _program(g) in waiting]
+  return [[program(g) for g in group_jobs(todo)],
+          [program(g, _program(g) in early) for g in second]]
+
+
+def describe(sections, robots, s: Settings, only=None, timings_from: str | None = None) -> str:
   """The plan of ``run_sections(sections, robots, s, only=only)`` as text (module docstring);
-  trains nothing, writes nothing."""
+  trains nothing, writes nothing. The GPU estimates come from the run folders under
+  ``timings_from`` (default ``s.out``): a folder seeded without a robot's runs (seed_study.py)
+  can be estimated from the folder it was seeded from."""
   only = check_conditions(sections, robots, s.config.total_steps, only)
   planned = _plan(sections, robots, s)
   entries = [e for e in planned if only is None or e.cond.name in only]
@@ -122,7 +143,8 @@ def describe(sections, robots, s: Settings, only=None) -> str:
   lines = [f"plan: {', '.join(sec.name for sec in sections)}; {n_seeds} seed(s) x "
            f"{s.config.total_steps} env steps per run; under {s.out}"]
   todo_programs = todo_runs = waiting_programs = 0
-  est = _Estimates(gpu_timings(s.out))
+  est = _Estimates(gpu_timings(timings_from or s.out))
+  waiting = set()                     # stage-2 programs this call can train
   for robot in dict.fromkeys(e.robot for e in entries):
     mine = [e for e in entries if e.robot == robot]
     called = {e.job for e in mine if e.job is not None}
@@ -144,10 +166,12 @@ def describe(sections, robots, s: Settings, only=None) -> str:
                    f"[{_names(group, name_of)}]: {state}{est.of(group, s)}")
       todo_programs, todo_runs = todo_programs + 1, todo_runs + len(group) * n_seeds
     for group in later:
+      state = _baseline_state([e for e in planned if e.robot == robot], called, sections,
+                              first[group[0]].section, s)
+      if state in ("its baseline trains first", "its baseline is finished"):
+        waiting.add(_program(group))
       lines.append(f"  after the baseline: {len(group)} condition(s) x {n_seeds} seed(s), "
-                   f"{_steps(group[0], s)} [{_names(group, name_of)}]: "
-                   + _baseline_state([e for e in planned if e.robot == robot], called,
-                                     sections, first[group[0]].section, s)
+                   f"{_steps(group[0], s)} [{_names(group, name_of)}]: {state}"
                    + est.of(group, s))
       waiting_programs += 1
     by_folder: dict[str, list[Job]] = {}
@@ -160,6 +184,7 @@ def describe(sections, robots, s: Settings, only=None) -> str:
                "cut off is not looked for here: its job is known only once the baseline's "
                "period or actor is read); each program costs about the same whatever its runs "
                "on a GPU (experiments/gpu/README.md)")
-  if (last := est.line(s.out)) is not None:
+  called = est.timings.as_called(*_as_called(planned, entries, sections, s, only, waiting))
+  if (last := est.line(timings_from or s.out, called)) is not None:
     lines.append(last)
   return "\n".join(lines)

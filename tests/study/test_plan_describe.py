@@ -10,6 +10,7 @@ import pytest
 
 from envdesign_jax.study import SECTIONS, Settings
 from envdesign_jax.study.__main__ import main
+from envdesign_jax.study.estimate import GpuTimings, Program
 from envdesign_jax.study.jobs import make_job
 from envdesign_jax.study.plan import describe
 from envdesign_jax.td3 import TD3Config
@@ -222,11 +223,67 @@ def test_each_program_gets_a_gpu_estimate_from_the_gpu_runs_there(tmp_path):
       "about 4.8 min on a GPU"]
   assert not any("min on a GPU" in x for x in lines[lines.index(next(
       x for x in lines if x.startswith("walker2d:"))):-2])
-  assert lines[-1].startswith("GPU estimate: about 20.3 min for the programs of hopper (")
+  assert lines[-1].startswith("GPU estimate: at most 20.3 min for the programs of hopper (")
   assert "on NVIDIA H100 80GB HBM3, NVIDIA H200;" in lines[-1]
   assert lines[-1].endswith("; none for walker2d: no GPU timing of it there")
+  # Hopper alone, its baseline finished with checkpoints: every program can train, so the
+  # call's layout is estimated too: no contacts compiles first (90 s) and trains (200 s; the
+  # held program compiles meanwhile, 150 s), held trains 290-490 s; phase and pre-trained
+  # (baseline finished before the call: none compiles in the first pass) compile: phase
+  # 490-580 s, trains 580-780 s while pre-trained compiles (90 s); pre-trained 780-980 s
+  os.makedirs(tmp_path / "runs" / "hopper" / "default-x" / "checkpoints")
+  last = describe(secs, ["hopper"], _settings(tmp_path)).splitlines()[-1]
+  assert last.startswith("GPU estimate: about 16.3 min as one call trains them, in this "
+                         "order, each compile but the first behind the training before it; "
+                         "at most 20.3 min for the programs of hopper (")
   # with only a CPU's timings there is no estimate, and it says so
   other = tmp_path / "cpu_only"
   _timed(other, "hopper", "d", 20.0, 1.0, device="cpu")
   assert describe(secs, ["hopper"], _settings(other)).splitlines()[-1] == (
       f"GPU estimate: none (no run folder of hopper under {other} was trained on a GPU)")
+
+
+def test_a_call_s_compiles_are_laid_out_as_the_study_trains():
+  """GpuTimings.as_called against timelines worked by hand (seconds): Hopper 2000 us and Ant
+  3000 us an env step (200 s and 300 s for 100k), a static compile 90 s, a held one 150 s."""
+  t = GpuTimings(env_us={"hopper": [2000.0], "ant": [3000.0]},
+                 compile_s={False: [90.0], True: [150.0]})
+  h, ant_held = Program("hopper", BUDGET), Program("ant", BUDGET, held=True)
+  # h compiles 0-90, trains 90-290 while Ant's held compiles (90-240); Ant trains 290-590
+  # while h compiles (290-380); the last h trains 590-790 while the early phase compiles
+  # (590-680); phase trains 790-990 while pre-trained compiles (790-880); it trains 990-1190
+  first = [h, ant_held, h]
+  second = [Program("hopper", BUDGET, early=True), h]
+  assert t.as_called(first, second) == pytest.approx(1190 / 60)
+  # the second pass's first program, not early, compiles in front of its training:
+  # h 90-290, pre-trained compiles 290-380 and trains 380-580
+  assert t.as_called([h], [h]) == pytest.approx(580 / 60)
+  # a compile longer than the training before it shows by the difference: 300 s compiles,
+  # h 300-500 while the next compiles (300-600), which then trains 600-800
+  slow = GpuTimings(env_us={"hopper": [2000.0]}, compile_s={False: [300.0]})
+  assert slow.as_called([h, h], []) == pytest.approx(800 / 60)
+  # only stage-2 programs (their baseline finished before the call): the first compiles itself
+  assert t.as_called([], [h, h]) == pytest.approx((90 + 200 + 200) / 60)
+  # a robot with no GPU timing: no layout
+  assert t.as_called([h, Program("walker2d", BUDGET)], []) is None
+  assert t.as_called([], []) is None
+
+
+def test_timings_from_another_folder_and_its_errors(tmp_path, capsys):
+  """--timings-from DIR estimates a plan over a folder that holds no GPU run from DIR's; it is
+  refused without --plan, and where DIR has no runs/ folder."""
+  out, timed = tmp_path / "out", tmp_path / "timed"
+  os.makedirs(out)
+  _timed(timed, "hopper", "a", 2000.0, 90.0)
+  assert main(["hopper=termination", "--seeds", "5", "--budget", str(BUDGET), "--out", str(out),
+               "--plan", "--timings-from", str(timed)]) == 0
+  last = capsys.readouterr().out.splitlines()[-1]
+  # one static program: compile 90 s + 200 s
+  assert last.startswith("GPU estimate: about 4.8 min as one call trains them")
+  assert f"from the GPU runs under {timed} on" in last
+  for argv, why in (([], "is for --plan's estimates: give --plan too"),
+                    (["--plan"], "no runs/ folder there")):
+    with pytest.raises(SystemExit):
+      main(["hopper=termination", "--out", str(out), "--timings-from",
+            str(tmp_path / ("timed" if not argv else "nowhere")), *argv])
+    assert why in capsys.readouterr().err
