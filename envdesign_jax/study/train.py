@@ -107,6 +107,24 @@ def stage2_ahead(entries, sections, s: Settings, only=None) -> list[list[Job]]:
   return group_jobs(out)
 
 
+class _Begin:
+  """train_run's progress_fn that starts ``groups``' compiles ahead at its first call (the
+  step-0 evaluation of a fresh run, so once the run's own programs are compiled; a resumed run's
+  first segment), not before: two compiles at once each take about twice as long on a GPU's
+  host (2026-12-23, H100: Hopper's first program 261 s beside the phase program's compile,
+  119 s alone the day before; experiments/gpu/README.md), so the first program would train that
+  much later while the other still compiles beside its training. Called again, it does nothing."""
+
+  def __init__(self, ahead: Ahead | None, groups, s: Settings):
+    self._todo = [(_program(g), _run_args(g, s)) for g in groups] if ahead is not None else []
+    self._ahead = ahead
+
+  def __call__(self, *_):
+    todo, self._todo = self._todo, []
+    for name, kwargs in todo:
+      self._ahead.start(name, **kwargs)
+
+
 def train_jobs(jobs: list[Job], s: Settings, skip=(), trained: set | None = None,
                ahead: Ahead | None = None, then=()) -> dict:
   """Trains the jobs no finished folder holds, one program per group; returns
@@ -115,7 +133,8 @@ def train_jobs(jobs: list[Job], s: Settings, skip=(), trained: set | None = None
   same call took up, whatever its status) are left alone. ``trained``, if given, gets the
   jobs of every group that trained (any status but "not started"). On a GPU each next program
   compiles while one trains (``ahead``: an Ahead shared by the calls of one study call, else
-  one of this call's own), and the groups ``then`` (stage2_ahead) while the last one trains."""
+  one of this call's own), and the groups ``then`` (stage2_ahead) while the last one trains,
+  each from the moment the one training has compiled its own (_Begin)."""
   log = s.log or (lambda *_: None)
   todo = [j for j in dict.fromkeys(jobs)
           if not ((f := locate(j, s.out, s.config, s.seeds)) and f.finished)]
@@ -136,16 +155,15 @@ def train_jobs(jobs: list[Job], s: Settings, skip=(), trained: set | None = None
         continue
       log(f"[study] program {i + 1}/{len(groups)}: {j0.robot} {os.path.basename(path)} "
           f"({len(group)} condition(s) x {len(s.seeds)} seed(s))")
+      nexts = []                     # what compiles while this one trains
       if ahead is not None:
         note = ahead.wait(_program(group))
         if note:
           log(f"[study] program {i + 1}/{len(groups)}: {note}")
         nxt = next((k for k in range(i + 1, len(groups)) if paths[k] not in skip), None)
-        if nxt is not None:          # compiles while this one trains
-          ahead.start(_program(groups[nxt]), **_run_args(groups[nxt], s))
-        else:                        # the last: stage-2 programs that need no trained actor
-          for g in then:
-            ahead.start(_program(g), **_run_args(g, s))
+        # the last: the stage-2 programs that need no trained actor
+        nexts = [groups[nxt]] if nxt is not None else list(then)
+      begin = _Begin(ahead, nexts, s)
       old = read_folder(path)
       # a checkpoint without the replay buffer cannot resume exactly: such a run starts over
       resume = old is None or old.record.get("checkpoint_buffer", True)
@@ -153,7 +171,8 @@ def train_jobs(jobs: list[Job], s: Settings, skip=(), trained: set | None = None
         a = _run_args(group, s)
         res = train_run(a.pop("env"), a.pop("config"), a.pop("seeds"), path, **a,
                         segment_evals=s.segment_evals, max_minutes=left, checkpoint=True,
-                        checkpoint_buffer=s.checkpoint_buffer, resume=bool(resume), log=log)
+                        checkpoint_buffer=s.checkpoint_buffer, resume=bool(resume), log=log,
+                        progress_fn=begin)
         status[path] = "finished" if res.finished else "stopped"
       except TrainingDiverged as e:
         log(f"[study] {path}: {e}")
@@ -162,6 +181,7 @@ def train_jobs(jobs: list[Job], s: Settings, skip=(), trained: set | None = None
         # raises it again once every section is written: ProgramsFailed)
         log(f"[study] {path}: failed:\n{traceback.format_exc()}")
         status[path] = f"failed: {type(e).__name__}: {e}"
+      begin()                        # a run that failed before its first evaluation
       if trained is not None:
         trained.update(group)
   finally:

@@ -71,8 +71,10 @@ def test_a_run_compiled_ahead_trains_as_one_that_compiled_itself(tmp_path):
 
 def test_the_study_compiles_the_next_program_while_one_trains(tmp_path, monkeypatch):
   """Three programs (AR = 1, 2, 3): program k + 1 compiles WHILE program k trains (the fake
-  train_run of program k waits for that compile to begin), with program k + 1's own train_run
-  arguments, and is waited for before it trains; nothing is compiled after the last."""
+  train_run of program k waits for that compile to begin), not before program k's first
+  evaluation (its own compile done: two compiles at once are slower, study.train._Begin), with
+  program k + 1's own train_run arguments, and is waited for before it trains; nothing is
+  compiled after the last."""
   events, begun = [], {k: threading.Event() for k in (1, 2, 3)}
 
   def fake_compile(env, config, seeds, env_kwargs=None, conditions=None, representation=None):
@@ -86,7 +88,10 @@ def test_the_study_compiles_the_next_program_while_one_trains(tmp_path, monkeypa
   def fake_train(robot, config, seeds, path, env_kwargs=None, conditions=None,
                  representation=None, **kw):
     ar = (env_kwargs or {}).get("action_repeat", 1)
-    overlapped = ar == 3 or begun[ar + 1].wait(timeout=60)
+    # the next compile waits for this run's own (its step-0 evaluation: progress_fn)
+    alone = ar == 3 or not begun[ar + 1].wait(timeout=0.3)
+    kw.get("progress_fn", lambda *_: None)(0, {})
+    overlapped = alone and (ar == 3 or begun[ar + 1].wait(timeout=60))
     events.append(("train", ar, (robot, config, tuple(seeds), str(conditions), representation),
                    overlapped))
     return type("R", (), {"finished": True})()
@@ -143,7 +148,9 @@ def test_a_phase_program_compiles_before_its_baseline_is_trained(tmp_path, monke
 
   def fake_train(robot, config, seeds, path, env_kwargs=None, conditions=None, **kw):
     phase = bool((env_kwargs or {}).get("phase"))
-    events.append(("train", phase, str(conditions), phase or begun.wait(timeout=60)))
+    alone = phase or not begun.wait(timeout=0.3)      # nothing compiles before progress_fn
+    kw.get("progress_fn", lambda *_: None)(0, {})
+    events.append(("train", phase, str(conditions), phase or (alone and begun.wait(timeout=60))))
     return type("R", (), {"finished": True})()
   monkeypatch.setattr(run_ahead, "compile_ahead", fake_compile)
   monkeypatch.setattr(study_train, "train_run", fake_train)
