@@ -9,8 +9,9 @@ many runs it holds (experiments/gpu/README.md); an estimate is therefore
 with the step the median over the timing.json of every run folder under ``<out>/runs`` that a
 GPU trained: per env step = ``us_per_training_step`` / the env's action_repeat (1 for a held
 program, which steps by env steps: td3.repeat), and the compile (init and step-0 evaluation
-included) the largest one recorded for a program of the same kind (held or not), as the
-compiles of older records left the init out. Each program's estimate counts its compile, so
+included) the largest one recorded for a program of the same robot and kind (held or not),
+else of any robot's of that kind, as the compiles of older records left the init out (a robot's
+compiles differ: Walker2D's static programs 43-115 s, Humanoid's 211 s, 2026-12-22). Each program's estimate counts its compile, so
 their sum is an upper bound by up to one compile a program (and by the part already trained for
 a run cut off that resumes: it is counted whole, as a study call on a GPU keeps no replay buffer
 and starts such a run over). ``GpuTimings.as_called`` lays the compiles out as one call runs
@@ -46,10 +47,14 @@ class GpuTimings:
 
   env_us: dict[str, list[float]] = dataclasses.field(default_factory=dict)
   compile_s: dict[bool, list[float]] = dataclasses.field(default_factory=dict)
+  robot_compile_s: dict[tuple[str, bool], list[float]] = dataclasses.field(default_factory=dict)
   devices: dict[str, set[str]] = dataclasses.field(default_factory=dict)    # per robot
 
-  def _compile(self, held: bool) -> float:
-    return max(self.compile_s.get(held) or self.compile_s.get(not held) or [0.0])
+  def _compile(self, held: bool, robot: str | None = None) -> float:
+    """The largest compile of ``robot``'s programs of this kind, else of any robot's (of this
+    kind, else of the other)."""
+    return max(self.robot_compile_s.get((robot, held)) or self.compile_s.get(held)
+               or self.compile_s.get(not held) or [0.0])
 
   def _train(self, robot: str, env_steps: int) -> float:
     return env_steps * statistics.median(self.env_us[robot]) * 1e-6
@@ -59,7 +64,7 @@ class GpuTimings:
     ``robot``."""
     if not self.env_us.get(robot):
       return None
-    return (self._compile(held) + self._train(robot, env_steps)) / 60.0
+    return (self._compile(held, robot) + self._train(robot, env_steps)) / 60.0
 
   def as_called(self, first: list[Program], second: list[Program]) -> float | None:
     """Minutes for one study call to train ``first`` (its first pass) and then ``second``
@@ -79,9 +84,9 @@ class GpuTimings:
     def ahead(i: int, at: float):
       nonlocal free
       if i not in ready:
-        ready[i] = free = max(at, free) + self._compile(order[i].held)
+        ready[i] = free = max(at, free) + self._compile(order[i].held, order[i].robot)
     for i, p in enumerate(order):
-      start = max(clock, ready[i]) if i in ready else clock + self._compile(p.held)
+      start = max(clock, ready[i]) if i in ready else clock + self._compile(p.held, p.robot)
       if i + 1 < len(first):
         ahead(i + 1, start)
       elif i + 1 == len(first):           # the first pass's last: the early stage-2 programs
@@ -138,5 +143,6 @@ def gpu_timings(out: str) -> GpuTimings:
       t.env_us.setdefault(robot, []).append(us)
       if compile_s > 0:
         t.compile_s.setdefault(held, []).append(compile_s)
+        t.robot_compile_s.setdefault((robot, held), []).append(compile_s)
       t.devices.setdefault(robot, set()).add(device)
   return t

@@ -10,7 +10,7 @@ import pytest
 
 from envdesign_jax.study import SECTIONS, Settings
 from envdesign_jax.study.__main__ import main
-from envdesign_jax.study.estimate import GpuTimings, Program
+from envdesign_jax.study.estimate import GpuTimings, Program, gpu_timings
 from envdesign_jax.study.jobs import make_job
 from envdesign_jax.study.plan import describe
 from envdesign_jax.td3 import TD3Config
@@ -287,3 +287,21 @@ def test_timings_from_another_folder_and_its_errors(tmp_path, capsys):
       main(["hopper=termination", "--out", str(out), "--timings-from",
             str(tmp_path / ("timed" if not argv else "nowhere")), *argv])
     assert why in capsys.readouterr().err
+
+
+def test_a_robot_s_own_compiles_come_first(tmp_path):
+  """A program's compile is the largest of its robot's own (of its kind), else of any robot's:
+  Walker2D 30 s and Hopper 90 s (static), so Walker2D's 100k at 2000 us is 30 + 200 s, Ant's
+  (no compile of its own) 90 + 200 s, and a held program of Walker2D (no held compile
+  anywhere) the largest static one, 90 + 200 s."""
+  _timed(tmp_path, "walker2d", "w", 2000.0, 30.0)
+  _timed(tmp_path, "hopper", "h", 2000.0, 90.0)
+  _timed(tmp_path, "ant", "a", 2000.0, 0.0)            # compiled ahead: no compile recorded
+  t = gpu_timings(str(tmp_path))
+  assert t.robot_compile_s == {("walker2d", False): [30.0], ("hopper", False): [90.0]}
+  assert t.minutes("walker2d", BUDGET, False) == pytest.approx(230 / 60)
+  assert t.minutes("hopper", BUDGET, False) == pytest.approx(290 / 60)
+  assert t.minutes("ant", BUDGET, False) == pytest.approx(290 / 60)
+  assert t.minutes("walker2d", BUDGET, True) == pytest.approx(290 / 60)
+  # the call's layout too: Walker2D compiles 0-30 s, trains 30-230 s
+  assert t.as_called([Program("walker2d", BUDGET)], []) == pytest.approx(230 / 60)
