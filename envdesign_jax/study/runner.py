@@ -78,12 +78,15 @@ def _report_entries(sections, robots, entries, s: Settings) -> list[Entry]:
 
 
 def check_conditions(sections, robots, budget: int, names) -> tuple[str, ...] | None:
-  """``names`` (condition names to train, or None for all) checked against the conditions of
-  ``sections`` on ``robots``: a clear error naming any that none of them has."""
+  """``names`` (condition names to train, or None for all; "_" may stand for a space, as in
+  no_contacts) checked against the conditions of ``sections`` on ``robots``, as their names:
+  a clear error naming any that none of them has."""
   if names is None:
     return None
   have = list(dict.fromkeys(c.name for sec in sections for r in robots_for(sec, robots)
                             for c in sec.conditions(r, budget)))
+  spaced = {n.replace(" ", "_"): n for n in have}
+  names = [n if n in have else spaced.get(n, n) for n in names]
   bad = [n for n in names if n not in have]
   if bad or not names:
     raise ValueError(f"unknown condition(s) {bad or list(names)} for these sections and "

@@ -305,3 +305,25 @@ def test_a_robot_s_own_compiles_come_first(tmp_path):
   assert t.minutes("walker2d", BUDGET, True) == pytest.approx(290 / 60)
   # the call's layout too: Walker2D compiles 0-30 s, trains 30-230 s
   assert t.as_called([Program("walker2d", BUDGET)], []) == pytest.approx(230 / 60)
+
+
+def test_conditions_may_write_a_space_as_an_underscore(tmp_path, capsys):
+  """--conditions baseline,no_contacts,joint_positions,pre-trained over Hopper's and
+  Walker2D's representation (one EXTRA for a device call's every PLAN item: no spaces): the
+  names of the sections (no contacts, joint positions), so Hopper's phase is left out and the
+  rest is planned; an unknown name is still refused."""
+  from envdesign_jax.study.runner import check_conditions
+  sec = [SECTIONS["representation"]]
+  assert check_conditions(sec, ["walker2d"], BUDGET, ("no_contacts", "joint_positions")) == (
+      "no contacts", "joint positions")
+  with pytest.raises(ValueError, match=r"unknown condition\(s\) \['no_contact'\]"):
+    check_conditions(sec, ["walker2d"], BUDGET, ("no_contact",))
+  assert main(["hopper=representation walker2d=representation", "--seeds", "5", "--budget",
+               str(BUDGET), "--out", str(tmp_path), "--plan", "--conditions",
+               "baseline,no_contacts,joint_positions,pre-trained"]) == 0
+  text = capsys.readouterr().out
+  assert "phase" not in text
+  for want in ("[representation:baseline, representation:no contacts]",
+               "[representation:joint positions]", "[representation:pre-trained]"):
+    assert want in text
+  assert text.count("[representation:pre-trained]: its baseline trains first") == 2
