@@ -9,17 +9,18 @@ many runs it holds (experiments/gpu/README.md); an estimate is therefore
 with the step the median over the timing.json of every run folder under ``<out>/runs`` that a
 GPU trained: per env step = ``us_per_training_step`` / the env's action_repeat (1 for a held
 program, which steps by env steps: td3.repeat), and the compile (init and step-0 evaluation
-included) the largest one recorded for a program of the same robot and kind (held or not),
-else of any robot's of that kind, as the compiles of older records left the init out (a robot's
-compiles differ: Walker2D's static programs 43-115 s, Humanoid's 211 s, 2026-12-22). Each program's estimate counts its compile, so
-their sum is an upper bound by up to one compile a program (and by the part already trained for
-a run cut off that resumes: it is counted whole, as a study call on a GPU keeps no replay buffer
-and starts such a run over). ``GpuTimings.as_called`` lays the compiles out as one call runs
-them (study.train, run.ahead): only the call's first program, and a second-pass program that
-reads its baseline's actor and has no program training before it, compile in front of their
-training; every other compiles while the one before it trains, and shows only where it takes
-longer than that training. Runs of the same robot differ by about 20 % in their step (more runs,
-another card), so this is a guide for planning, not a measurement.
+included) the largest one recorded for a program of the same robot and kind (held or not), else
+of any robot's of that kind, as the compiles of older records left the init out (a robot's
+compiles differ: Walker2D's static programs 43-115 s, Humanoid's 211 s, 2026-12-22). Each
+program's estimate counts its compile, so their sum is an upper bound by up to one compile a
+program (and by the part already trained for a run cut off that resumes: it is counted whole, as
+a study call on a GPU keeps no replay buffer and starts such a run over).
+``GpuTimings.as_called`` lays the compiles out as one call runs them (study.train, run.ahead):
+only the call's first program, and a second-pass program that reads its baseline's actor and has
+no program training before it, compile in front of their training; every other compiles while
+the one before it trains, and shows only where it takes longer than that training. Runs of the
+same robot differ by about 20 % in their step (more runs, another card), so this is a guide for
+planning, not a measurement.
 """
 from __future__ import annotations
 
