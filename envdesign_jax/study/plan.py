@@ -18,7 +18,10 @@ import os
 from envdesign_jax.study.estimate import GpuTimings, Program, gpu_timings
 from envdesign_jax.study.jobs import Job, group_jobs, locate, read_folder, stage_source, standin_job
 from envdesign_jax.study.runner import _plan, _read_json, _stage_file, check_conditions
-from envdesign_jax.study.train import Settings, _folder_for, _program, stage2_ahead
+from envdesign_jax.study.train import Settings, _folder_for, _program, stage2_ahead, unfinished
+
+# _baseline_state's words for a stage-2 program this call can train
+TRAINS_FIRST, BASELINE_FINISHED = "its baseline trains first", "its baseline is finished"
 
 
 def _steps(job: Job, s: Settings) -> str:
@@ -43,11 +46,11 @@ def _baseline_state(everything, called, sections, section: str, s: Settings) -> 
     return (f"its baseline ({ref_name!r}) is not finished and not in --conditions: it cannot "
             "train in this call")
   if f is None or not f.finished:
-    return "its baseline trains first"
+    return TRAINS_FIRST
   if not os.path.isdir(os.path.join(f.path, "checkpoints")):
     return (f"cannot train here: its baseline's folder {os.path.basename(f.path)} keeps no "
             "checkpoint (a folder copied without them, as results/ keeps its runs)")
-  return "its baseline is finished"
+  return BASELINE_FINISHED
 
 
 def _todo_state(group, located, s: Settings) -> str:
@@ -121,9 +124,7 @@ def _as_called(planned, entries, sections, s: Settings, only, waiting) -> list[l
   def program(group, early=False):
     cfg = group[0].config(s.config)
     return Program(group[0].robot, cfg.total_steps, bool(cfg.max_repeat), early)
-  stage1 = [e.job for e in entries if e.job is not None]
-  todo = [j for j in dict.fromkeys(stage1)
-          if not ((f := locate(j, s.out, s.config, s.seeds)) and f.finished)]
+  todo = unfinished([e.job for e in entries if e.job is not None], s)
   early = {_program(g) for g in stage2_ahead(planned, sections, s, only)}
   second = [g for g in group_jobs([standin_job(e.robot, e.cond, s.config)
                                    for e in entries if e.job is None]) if _program(g) in waiting]
@@ -168,7 +169,7 @@ def describe(sections, robots, s: Settings, only=None, timings_from: str | None 
     for group in later:
       state = _baseline_state([e for e in planned if e.robot == robot], called, sections,
                               first[group[0]].section, s)
-      if state in ("its baseline trains first", "its baseline is finished"):
+      if state in (TRAINS_FIRST, BASELINE_FINISHED):
         waiting.add(_program(group))
       lines.append(f"  after the baseline: {len(group)} condition(s) x {n_seeds} seed(s), "
                    f"{_steps(group[0], s)} [{_names(group, name_of)}]: {state}"

@@ -125,6 +125,12 @@ class _Begin:
       self._ahead.start(name, **kwargs)
 
 
+def unfinished(jobs, s: Settings) -> list[Job]:
+  """``jobs``, each once and in order, but those a finished folder under ``s.out`` holds."""
+  return [j for j in dict.fromkeys(jobs)
+          if not ((f := locate(j, s.out, s.config, s.seeds)) and f.finished)]
+
+
 def train_jobs(jobs: list[Job], s: Settings, skip=(), trained: set | None = None,
                ahead: Ahead | None = None, then=()) -> dict:
   """Trains the jobs no finished folder holds, one program per group; returns
@@ -136,8 +142,7 @@ def train_jobs(jobs: list[Job], s: Settings, skip=(), trained: set | None = None
   one of this call's own), and the groups ``then`` (stage2_ahead) while the last one trains,
   each from the moment the one training has compiled its own (_Begin)."""
   log = s.log or (lambda *_: None)
-  todo = [j for j in dict.fromkeys(jobs)
-          if not ((f := locate(j, s.out, s.config, s.seeds)) and f.finished)]
+  todo = unfinished(jobs, s)
   status = {}
   groups = group_jobs(todo)
   paths = [_folder_for(g, s) for g in groups]
