@@ -44,18 +44,27 @@ class Program:
 
 @dataclasses.dataclass
 class GpuTimings:
-  """Per robot the us per env step of each GPU program; per kind (held: True) the compiles."""
+  """Per robot the us per env step of each GPU program; per (robot, kind: held True) the
+  compiles."""
 
   env_us: dict[str, list[float]] = dataclasses.field(default_factory=dict)
-  compile_s: dict[bool, list[float]] = dataclasses.field(default_factory=dict)
   robot_compile_s: dict[tuple[str, bool], list[float]] = dataclasses.field(default_factory=dict)
   devices: dict[str, set[str]] = dataclasses.field(default_factory=dict)    # per robot
+
+  @property
+  def compile_s(self) -> dict[bool, list[float]]:
+    """Per kind the compiles of every robot."""
+    out: dict[bool, list[float]] = {}
+    for (_, held), v in self.robot_compile_s.items():
+      out.setdefault(held, []).extend(v)
+    return out
 
   def _compile(self, held: bool, robot: str | None = None) -> float:
     """The largest compile of ``robot``'s programs of this kind, else of any robot's (of this
     kind, else of the other)."""
-    return max(self.robot_compile_s.get((robot, held)) or self.compile_s.get(held)
-               or self.compile_s.get(not held) or [0.0])
+    every = self.compile_s
+    return max(self.robot_compile_s.get((robot, held)) or every.get(held)
+               or every.get(not held) or [0.0])
 
   def _train(self, robot: str, env_steps: int) -> float:
     return env_steps * statistics.median(self.env_us[robot]) * 1e-6
@@ -143,7 +152,6 @@ def gpu_timings(out: str) -> GpuTimings:
       us, compile_s, held, device = got
       t.env_us.setdefault(robot, []).append(us)
       if compile_s > 0:
-        t.compile_s.setdefault(held, []).append(compile_s)
         t.robot_compile_s.setdefault((robot, held), []).append(compile_s)
       t.devices.setdefault(robot, set()).add(device)
   return t

@@ -247,7 +247,7 @@ def test_a_call_s_compiles_are_laid_out_as_the_study_trains():
   """GpuTimings.as_called against timelines worked by hand (seconds): Hopper 2000 us and Ant
   3000 us an env step (200 s and 300 s for 100k), a static compile 90 s, a held one 150 s."""
   t = GpuTimings(env_us={"hopper": [2000.0], "ant": [3000.0]},
-                 compile_s={False: [90.0], True: [150.0]})
+                 robot_compile_s={("hopper", False): [90.0], ("ant", True): [150.0]})
   h, ant_held = Program("hopper", BUDGET), Program("ant", BUDGET, held=True)
   # h compiles 0-90, trains 90-290 while Ant's held compiles (90-240); Ant trains 290-590
   # while h compiles (290-380); the last h trains 590-790 while the early phase compiles
@@ -260,7 +260,7 @@ def test_a_call_s_compiles_are_laid_out_as_the_study_trains():
   assert t.as_called([h], [h]) == pytest.approx(580 / 60)
   # a compile longer than the training before it shows by the difference: 300 s compiles,
   # h 300-500 while the next compiles (300-600), which then trains 600-800
-  slow = GpuTimings(env_us={"hopper": [2000.0]}, compile_s={False: [300.0]})
+  slow = GpuTimings(env_us={"hopper": [2000.0]}, robot_compile_s={("hopper", False): [300.0]})
   assert slow.as_called([h, h], []) == pytest.approx(800 / 60)
   # only stage-2 programs (their baseline finished before the call): the first compiles itself
   assert t.as_called([], [h, h]) == pytest.approx((90 + 200 + 200) / 60)
