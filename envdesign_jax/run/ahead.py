@@ -12,11 +12,11 @@ to spare the compile costs the run in progress little; the study starts it once 
 progress has compiled its own (study.train._Begin: two compiles at once each took about twice
 as long on an H100). (Until 2026-12-22 the init and step-0 evaluation programs compiled when
 the run started; on a CPU they take about 60 % of the period program's compile: Hopper 14 s +
-48 s against 106 s.) On a GPU, XLA's autotuning times
-candidate kernels while the other program trains, so it may pick other kernels than a compile
-on an idle card would (a run compiled ahead is bit for bit one that compiled itself on the CPU:
-tests/run/test_ahead.py). A compile under way when the process ends is waited for at exit (the
-pool's thread), at most one compile's time.
+48 s against 106 s.) On a GPU, XLA's autotuning times candidate kernels while the other
+program trains, so it may pick other kernels than a compile on an idle card would (a run
+compiled ahead is bit for bit one that compiled itself on the CPU: tests/run/test_ahead.py). A
+compile under way when the process ends is waited for at exit (the pool's thread), at most one
+compile's time.
 """
 from __future__ import annotations
 
