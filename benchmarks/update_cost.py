@@ -26,9 +26,10 @@ from envdesign_jax.td3.losses import actor_update, critic_update, init_agent
 from envdesign_jax.td3.networks import Networks
 
 
-def build(n_runs: int, obs: int, act: int, hidden, batch: int):
-  """(jitted iteration, its args): agents [R], batches [R, 2, B]."""
-  nets = Networks(obs, act, hidden)
+def build(n_runs: int, obs: int, act: int, hidden, batch: int, extra_dims: int = 0):
+  """(jitted iteration, its args): agents [R], batches [R, 2, B]; ``extra_dims`` of the obs
+  entries are fed to every layer (the phase inputs: td3.networks)."""
+  nets = Networks(obs, act, hidden, extra_dims)
   ap = agent_params(TD3Config())
   agents = jax.vmap(lambda k: init_agent(nets, k))(jax.random.split(jax.random.PRNGKey(0), n_runs))
   k = jax.random.split(jax.random.PRNGKey(1), 4)
@@ -49,8 +50,8 @@ def build(n_runs: int, obs: int, act: int, hidden, batch: int):
   return jax.jit(jax.vmap(iteration), donate_argnums=0), (agents, batches, keys)
 
 
-def measure(n_runs, obs, act, hidden, batch, repeats):
-  f, (agents, batches, keys) = build(n_runs, obs, act, hidden, batch)
+def measure(n_runs, obs, act, hidden, batch, repeats, extra_dims=0):
+  f, (agents, batches, keys) = build(n_runs, obs, act, hidden, batch, extra_dims)
   compiled = f.lower(agents, batches, keys).compile()
   hlo = compiled.as_text()
   dots = len(re.findall(r"= \S+ dot\(", hlo))
@@ -63,7 +64,8 @@ def measure(n_runs, obs, act, hidden, batch, repeats):
     agents = compiled(agents, batches, keys)
     jax.block_until_ready(agents)
     times.append(time.perf_counter() - t)
-  return dict(runs=n_runs, dots=dots, fusions=fusions, wall_s=statistics.median(times))
+  return dict(runs=n_runs, extra=extra_dims, dots=dots, fusions=fusions,
+              wall_s=statistics.median(times))
 
 
 def main(argv=None) -> int:
@@ -74,20 +76,25 @@ def main(argv=None) -> int:
   p.add_argument("--act", type=int, default=3, help="action size (Hopper's 3)")
   p.add_argument("--hidden", default="256,256")
   p.add_argument("--batch", type=int, default=100)
+  p.add_argument("--extra-dims", default="0",
+                 help="comma list: obs entries fed to every layer (2: the phase inputs), each "
+                      "measured beside the others, added to --obs")
   p.add_argument("--repeats", type=int, default=20)
   p.add_argument("--label", default="", help="what this tree is (e.g. the commit)")
   p.add_argument("--out", default=None)
   a = p.parse_args(argv)
   hidden = tuple(int(h) for h in a.hidden.split(","))
-  rows = [measure(int(n), a.obs, a.act, hidden, a.batch, a.repeats) for n in a.runs.split(",")]
+  rows = [measure(int(n), a.obs + int(e), a.act, hidden, a.batch, a.repeats, int(e))
+          for n in a.runs.split(",") for e in a.extra_dims.split(",")]
   lines = [f"## TD3 gradient iteration alone on {machine_name()} {a.label}", "",
            f"jax {jax.__version__}; obs {a.obs}, act {a.act}, networks {a.hidden}, batch "
            f"{a.batch}; 2 critic updates + 1 actor/target update per iteration; median of "
            f"{a.repeats}.", "",
-           "| runs | dot instructions | fusions | wall per iteration (us) | per run (us) |",
-           "|---:|---:|---:|---:|---:|"]
+           "| runs | extra dims | dot instructions | fusions | wall per iteration (us) | per run (us) |",
+           "|---:|---:|---:|---:|---:|---:|"]
   for r in rows:
-    lines.append(f"| {r['runs']} | {r['dots']} | {r['fusions']} | {r['wall_s'] * 1e6:.0f} | "
+    lines.append(f"| {r['runs']} | {r['extra']} | {r['dots']} | {r['fusions']} | "
+                 f"{r['wall_s'] * 1e6:.0f} | "
                  f"{r['wall_s'] * 1e6 / r['runs']:.1f} |")
   emit(lines, a.out)
   return 0
