@@ -90,7 +90,8 @@ def main(argv=None) -> int:
            f"jax {jax.__version__}; obs {a.obs}, act {a.act}, networks {a.hidden}, batch "
            f"{a.batch}; 2 critic updates + 1 actor/target update per iteration; median of "
            f"{a.repeats}.", "",
-           "| runs | extra dims | dot instructions | fusions | wall per iteration (us) | per run (us) |",
+           "| runs | extra dims | dot instructions | fusions | wall per iteration (us) "
+           "| per run (us) |",
            "|---:|---:|---:|---:|---:|---:|"]
   for r in rows:
     lines.append(f"| {r['runs']} | {r['extra']} | {r['dots']} | {r['fusions']} | "
