@@ -16,8 +16,8 @@ program's estimate counts its compile, so their sum is an upper bound by up to o
 program (and by the part already trained for a run cut off that resumes: it is counted whole, as
 a study call on a GPU keeps no replay buffer and starts such a run over).
 ``GpuTimings.as_called`` lays the compiles out as one call runs them (study.train, run.ahead):
-only the call's first program, and a second-pass program that reads its baseline's actor and has
-no program training before it, compile in front of their training; every other compiles while
+only the call's first program, and a second-pass program that reads the actor of a baseline the
+first pass's last program trained, compile in front of their training; every other compiles while
 the one before it trains, and shows only where it takes longer than that training. Runs of the
 same robot differ by about 20 % in their step (more runs, another card), so this is a guide for
 planning, not a measurement.
@@ -33,8 +33,10 @@ import statistics
 @dataclasses.dataclass(frozen=True)
 class Program:
   """One program of a call, as GpuTimings.as_called counts it: its robot, env steps, whether it
-  holds its runs' actions (td3.repeat), and ``early``: a stage-2 program that compiles before
-  its baseline is trained (study.train.stage2_ahead: the phase condition)."""
+  holds its runs' actions (td3.repeat), and ``early``: a stage-2 program that compiles while
+  the first pass's last program trains (study.train.stage2_ahead: the phase condition, before
+  its baseline is trained; resolve.early_actor_stages: on the actor of a baseline trained
+  before that program)."""
 
   robot: str
   env_steps: int
@@ -81,10 +83,11 @@ class GpuTimings:
     (the stage-2 programs), in that order, with the compiles laid out as study.train does on
     a GPU: the call's first program compiles before it trains; from then on one background
     thread (run.ahead) compiles, one program at a time, the next program while one trains, and
-    the ``early`` stage-2 programs (study.train.stage2_ahead) while the first pass's last
-    trains; a program whose compile was not started ahead (the second pass's first, where it
-    reads its baseline's actor) compiles before it trains. None without a GPU timing of every
-    robot."""
+    the ``early`` stage-2 programs (study.train.stage2_ahead; resolve.early_actor_stages: on
+    an actor whose baseline is finished by then) while the first pass's last trains; a
+    program whose compile was not started ahead (the second pass's first, where it reads the
+    actor of a baseline that program trained) compiles before it trains. None without a GPU
+    timing of every robot."""
     order = [*first, *second]
     if not order or any(not self.env_us.get(p.robot) for p in order):
       return None

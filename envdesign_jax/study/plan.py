@@ -17,7 +17,9 @@ import os
 
 from envdesign_jax.study.estimate import GpuTimings, Program, gpu_timings
 from envdesign_jax.study.jobs import Job, group_jobs, locate, read_folder, stage_source, standin_job
-from envdesign_jax.study.runner import _plan, _read_json, _stage_file, check_conditions
+from envdesign_jax.study.resolve import _read_json, _stage_file
+from envdesign_jax.study.runner import _plan, check_conditions
+from envdesign_jax.study.sections import BASELINE
 from envdesign_jax.study.train import Settings, _folder_for, _program, stage2_ahead, unfinished
 
 # _baseline_state's words for a stage-2 program this call can train
@@ -40,7 +42,7 @@ def _baseline_state(everything, called, sections, section: str, s: Settings) -> 
   ``everything``: the robot's entries before --conditions; ``called``: the jobs it keeps."""
   ref_name = next(sec.reference for sec in sections if sec.name == section)
   ref = next(e for e in everything if e.section == section and e.cond.name == ref_name)
-  f = stage_source(ref.job, s.out, s.config, s.seeds,      # runner._baseline_info's folder
+  f = stage_source(ref.job, s.out, s.config, s.seeds,      # resolve._baseline_info's folder
                    _read_json(_stage_file(s, section)).get(ref.robot, {}))
   if (f is None or not f.finished) and ref.job not in called:
     return (f"its baseline ({ref_name!r}) is not finished and not in --conditions: it cannot "
@@ -120,16 +122,23 @@ def _names(group, name_of) -> str:
 def _as_called(planned, entries, sections, s: Settings, only, waiting) -> list[list[Program]]:
   """The call's programs in the order it trains them (runner.run_sections): the first pass's
   groups over every robot, then the stage-2 groups that can train (``waiting``: those), the
-  ``early`` ones marked (train.stage2_ahead)."""
+  ``early`` ones marked (train.stage2_ahead, resolve.early_actor_stages)."""
   def program(group, early=False):
     cfg = group[0].config(s.config)
     return Program(group[0].robot, cfg.total_steps, bool(cfg.max_repeat), early)
-  todo = unfinished([e.job for e in entries if e.job is not None], s)
+  todo = group_jobs(unfinished([e.job for e in entries if e.job is not None], s))
   early = {_program(g) for g in stage2_ahead(planned, sections, s, only)}
+  # a stage on the baseline's actor compiles beside the first pass's last program when its
+  # baseline is finished by then (resolve.early_actor_stages): trained before it, or before
+  ref = {sec.name: sec.reference for sec in sections}
+  base = {(e.section, e.robot): e.job for e in planned if e.cond.name == ref[e.section]}
+  last = set(todo[-1]) if todo else set()
+  early |= {_program([standin_job(e.robot, e.cond, s.config)]) for e in entries
+            if e.job is None and e.cond.representation == BASELINE
+            and base.get((e.section, e.robot)) not in last}
   second = [g for g in group_jobs([standin_job(e.robot, e.cond, s.config)
                                    for e in entries if e.job is None]) if _program(g) in waiting]
-  return [[program(g) for g in group_jobs(todo)],
-          [program(g, _program(g) in early) for g in second]]
+  return [[program(g) for g in todo], [program(g, _program(g) in early) for g in second]]
 
 
 def describe(sections, robots, s: Settings, only=None, timings_from: str | None = None) -> str:

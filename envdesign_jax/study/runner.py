@@ -5,27 +5,16 @@ generalisation test, then each section's curves, figure, table and README, and S
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
-import re
 
 import pandas as pd
 
 from envdesign_jax.run import condition_label
 from envdesign_jax.run.ahead import Ahead
-from envdesign_jax.run.files import write_json
-from envdesign_jax.run.representation import check_pinned
-from envdesign_jax.run.summary import diverged_seeds
 from envdesign_jax.study import report, stages
-from envdesign_jax.study.jobs import Job, job_curves, locate, make_job, stage_source, trained_id
-from envdesign_jax.study.sections import (
-  ALL_ROBOTS,
-  BASELINE,
-  PERIOD,
-  Condition,
-  Section,
-  robots_for,
-)
+from envdesign_jax.study.jobs import job_curves, locate, make_job, trained_id
+from envdesign_jax.study.resolve import _read_json, _resolve, _stage_file, early_actor_stages
+from envdesign_jax.study.sections import ALL_ROBOTS, Condition, Section, robots_for
 from envdesign_jax.study.train import ProgramsFailed, Settings, stage2_ahead, train_jobs
 
 
@@ -38,6 +27,7 @@ class Entry:
   cond: Condition
   job: object = None
   note: str = ""
+  shown: object = None    # a job that cannot train here (note says why), its partial runs shown
 
 
 def _plan(sections, robots, s: Settings) -> list[Entry]:
@@ -92,124 +82,6 @@ def check_conditions(sections, robots, budget: int, names) -> tuple[str, ...] | 
     raise ValueError(f"unknown condition(s) {bad or list(names)} for these sections and "
                      f"robots; conditions: {have}")
   return tuple(names)
-
-
-def _stage_file(s: Settings, section: str) -> str:
-  return os.path.join(s.out, section, "stages.json")
-
-
-def _read_json(path: str) -> dict:
-  if not os.path.isfile(path):
-    return {}
-  with open(path) as f:
-    return json.load(f)
-
-
-def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: bool) -> dict:
-  """{"folder", "seed", "period"...} of the section's trained baseline on ``robot`` (cached in
-  <section>/stages.json) with its "job" and "run" folder (not cached), or {"waiting": why}
-  while the baseline is not finished. The run is jobs.stage_source's: the cached folder while
-  it holds the baseline finished (a copy trained again for its checkpoints, beside the one
-  the sections report), else the located one."""
-  ref = next(e for e in entries if e.section == sec.name and e.robot == robot
-             and e.cond.name == sec.reference)
-  cache = _read_json(_stage_file(s, sec.name))
-  info = cache.get(robot, {})
-  folder = stage_source(ref.job, s.out, s.config, s.seeds, info)
-  if folder is None or not folder.finished:
-    return {"waiting": f"its stage needs the finished {sec.reference!r} run first"}
-  # an older cache also kept the baseline's absolute "RUN_DIR:SEED" (now pinned in _baseline_actor)
-  changed = info.pop("representation", None) is not None
-  # which training of the folder the entry was read from: a folder trained again under the same
-  # name (removed and retrained, or a baseline trained anew from a seeded copy) is read again;
-  # an entry written before it named one is taken for the folder's present training
-  trained = trained_id(folder.path)
-  if info and "trained" not in info and info.get("folder") == os.path.basename(folder.path):
-    info["trained"], changed = trained, True
-  if info.get("folder") != os.path.basename(folder.path) or (need_period and
-                                                             "period" not in info) \
-          or info.get("trained") != trained:
-    stages.check_baseline_first(ref.job, folder)
-    try:
-      info = {"folder": os.path.basename(folder.path), "seed": stages.best_seed(ref.job, folder),
-              "trained": trained}
-    except ValueError as e:         # every seed diverged
-      return {"waiting": _rel(e, s)}
-    if need_period:
-      try:
-        info["period"] = stages.gait_period(ref.job, folder, info["seed"])
-      except ValueError as e:       # e.g. a folder unpacked without its checkpoints
-        return {"waiting": f"the baseline's policies cannot be read ({_rel(e, s)})"}
-    cache[robot], changed = info, True
-  if changed:
-    os.makedirs(os.path.dirname(_stage_file(s, sec.name)), exist_ok=True)
-    write_json(_stage_file(s, sec.name), cache)
-  return {**info, "job": ref.job, "run": folder}
-
-
-def _resolve(entries, sections, s: Settings):
-  """Jobs for the stage-2 conditions whose baseline is trained (placeholders filled in)."""
-  by_name = {sec.name: sec for sec in sections}
-  for e in entries:
-    if e.job is not None:
-      continue
-    sec = by_name[e.section]
-    need_period = PERIOD in e.cond.options.values()
-    info = _baseline_info(sec, e.robot, entries, s, need_period)
-    if "waiting" in info:
-      e.note = info["waiting"]
-      continue
-    opts = dict(e.cond.options)
-    if need_period:
-      period = info["period"]["period"] or s.phase_period_fallback
-      if period is None:
-        e.note = (f"no gait period found in the baseline's episode "
-                  f"({info['period']['reason']}); --phase-period-fallback gives one")
-        continue
-      opts = {k: (float(period) if v == PERIOD else v) for k, v in opts.items()}
-    if e.cond.representation == BASELINE:
-      e.job, e.note = _baseline_actor(s, e.robot, info, opts, e.cond)
-    else:
-      e.job = make_job(e.robot, dataclasses.replace(e.cond, options=opts), s.config)
-
-
-def _baseline_actor(s: Settings, robot: str, info: dict, opts: dict,
-                    cond: Condition) -> tuple[Job | None, str]:
-  """(job, "") of a condition on the baseline actor ``info`` names, pinned to the finished
-  baseline's last checkpoint (its step follows from the run's config, so a results tree copied
-  without checkpoints still finds its finished runs: jobs compare the actor by folder name,
-  seed and step); (None, why) when that run is still to train and the checkpoint is missing."""
-  run = info["run"]
-  final_step = run.n_total - 1        # the checkpoint a finished run saves last (run.runner)
-  rep = f"{os.path.abspath(run.path)}:{info['seed']}@{final_step}"
-  job = make_job(robot, dataclasses.replace(cond, options=opts, representation=rep), s.config)
-  done = locate(job, s.out, s.config, s.seeds)
-  if done is None or not done.finished:
-    try:
-      check_pinned(rep)
-    except ValueError as e:       # e.g. a folder unpacked without its checkpoints
-      # run.runner writes no checkpoint after a segment where any run of the program diverged
-      own = diverged_seeds(job_curves(info["job"], run))
-      bad = own or diverged_seeds(run.curves)
-      if bad:
-        who = "the baseline" if own else "another condition of the baseline's program"
-        runs = "; ".join(f"{c}: seed(s) {' '.join(map(str, v))}" for c, v in bad.items())
-        return None, (f"{who} diverged ({runs}) in its last segment, so the baseline's last "
-                      f"checkpoint ({final_step}) was never written: retrain it "
-                      f"(remove {run.path})")
-      return None, f"the baseline's policies cannot be read ({_rel(e, s)})"
-  return job, ""
-
-
-def _rel(e, s: Settings) -> str:
-  """``e``'s text (an exception or a str) with the run folders' paths relative to the study's
-  folder (runs/...), as the status tables name them, not this machine's: ``s.out`` replaced
-  where a path starts with it (not inside another path)."""
-  text = str(e)
-  roots = {os.path.abspath(s.out), os.path.normpath(s.out), s.out.rstrip(os.sep)}
-  for root in sorted(roots, key=len, reverse=True):
-    text = re.sub(r"(?<![\w./-])" + re.escape(root + os.sep), "", text)
-  return text
 
 
 # the draw of the cross-test rows cached before they named theirs: one key for every seed
@@ -334,14 +206,16 @@ def collect(sec_name: str, entries, s: Settings) -> tuple[pd.DataFrame, list[dic
   frames, status = [], []
   for e in (e for e in entries if e.section == sec_name):
     row = {"robot": e.robot, "condition": e.cond.name, "folder": "", "evaluations": 0}
-    f = locate(e.job, s.out, s.config, s.seeds) if e.job is not None else None
+    job = e.job if e.job is not None else e.shown
+    f = locate(job, s.out, s.config, s.seeds) if job is not None else None
     if f is None:
       row["status"] = e.note or "not started"
     else:
-      rows = job_curves(e.job, f)
+      rows = job_curves(job, f)
+      cut = f"partial ({f.n_evals} of {f.n_total} evaluations)"
       row.update(folder=os.path.relpath(f.path, s.out), evaluations=f.n_evals,
                  total=f.n_total, status="finished" if f.finished else
-                 f"partial ({f.n_evals} of {f.n_total} evaluations)")
+                 (f"{cut}; it cannot resume here: {e.note}" if e.note else cut))
       if len(rows):
         keep = [c for c in report.CURVE_COLUMNS if c in rows.columns]
         frames.append(rows[keep].assign(section=sec_name, robot=e.robot,
@@ -368,7 +242,8 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
   try:
     if train:
       taken = train_jobs(jobs(), s, trained=trained, ahead=ahead,
-                         then=stage2_ahead(entries, sections, s, only))
+                         then=lambda: stage2_ahead(entries, sections, s, only)
+                         + early_actor_stages(entries, sections, s, only))
     everyone = _report_entries(sections, robots, entries, s)
     _resolve(everyone, sections, s)
     if train:   # only the jobs the stages have just made possible: no group the first pass

@@ -139,8 +139,9 @@ def train_jobs(jobs: list[Job], s: Settings, skip=(), trained: set | None = None
   same call took up, whatever its status) are left alone. ``trained``, if given, gets the
   jobs of every group that trained (any status but "not started"). On a GPU each next program
   compiles while one trains (``ahead``: an Ahead shared by the calls of one study call, else
-  one of this call's own), and the groups ``then`` (stage2_ahead) while the last one trains,
-  each from the moment the one training has compiled its own (_Begin)."""
+  one of this call's own), and the groups ``then`` (stage2_ahead; or a function that gives
+  them, asked when the last one begins: resolve.early_actor_stages) while the last one
+  trains, each from the moment the one training has compiled its own (_Begin)."""
   log = s.log or (lambda *_: None)
   todo = unfinished(jobs, s)
   status = {}
@@ -167,7 +168,7 @@ def train_jobs(jobs: list[Job], s: Settings, skip=(), trained: set | None = None
           log(f"[study] program {i + 1}/{len(groups)}: {note}")
         nxt = next((k for k in range(i + 1, len(groups)) if paths[k] not in skip), None)
         # the last: the stage-2 programs that need no trained actor
-        nexts = [groups[nxt]] if nxt is not None else list(then)
+        nexts = [groups[nxt]] if nxt is not None else list(then() if callable(then) else then)
       begin = _Begin(ahead, nexts, s)
       old = read_folder(path)
       # a checkpoint without the replay buffer cannot resume exactly: such a run starts over

@@ -193,3 +193,36 @@ def test_a_phase_program_compiles_before_its_baseline_is_trained(tmp_path, monke
       os.path.join(d, "curves.csv"), index=False)
   assert study_train.stage2_ahead(_plan(rep, ["hopper"], s), rep, s) == []
 
+
+
+def test_the_last_program_asks_what_to_compile_beside_it_when_it_begins(tmp_path, monkeypatch):
+  """``then`` given as a function (runner: stage2_ahead + resolve.early_actor_stages) is asked
+  once, when the pass's last program begins (after the programs before it trained: a baseline
+  they finished can be read then), and what it gives compiles while that program trains."""
+  events = []
+
+  def fake_compile(env, config, seeds, env_kwargs=None, conditions=None, representation=None):
+    events.append(("compile", (env_kwargs or {}).get("action_repeat", 1)))
+    return 0.5
+
+  def fake_train(robot, config, seeds, path, env_kwargs=None, **kw):
+    events.append(("train", (env_kwargs or {}).get("action_repeat", 1)))
+    kw.get("progress_fn", lambda *_: None)(0, {})
+    return type("R", (), {"finished": True})()
+  monkeypatch.setattr(run_ahead, "compile_ahead", fake_compile)
+  monkeypatch.setattr(study_train, "train_run", fake_train)
+  cfg = TD3Config(total_steps=600, start_steps=300, eval_every=300)
+  s = Settings(cfg, (0, 1), str(tmp_path), log=None, compile_ahead=True)
+  job = {k: make_job("hopper", Condition(f"AR={k}", {"action_repeat": k}), cfg) for k in (1, 2, 3)}
+
+  def then():
+    events.append(("asked",))
+    return [[job[3]]]
+  a = run_ahead.Ahead()
+  study_train.train_jobs([job[1], job[2]], s, ahead=a, then=then)
+  study_train.train_jobs([job[3]], s, ahead=a)
+  a.close()
+  assert events.count(("asked",)) == 1
+  assert events.index(("train", 1)) < events.index(("asked",)) < events.index(("train", 2))
+  assert ("compile", 3) in events and events.index(("compile", 3)) < events.index(("train", 3))
+  assert [e for e in events if e[0] == "compile"] == [("compile", 2), ("compile", 3)]

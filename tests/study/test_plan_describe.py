@@ -98,7 +98,7 @@ def test_finished_cut_off_and_checkpointless_runs_are_told_apart(tmp_path):
   text = describe([SECTIONS["representation"]], ["hopper"], _settings(tmp_path / "ck"))
   assert text.count("its baseline is finished") == 2
   # a copy trained again with its checkpoints beside the checkpointless one: the stage cache
-  # names it, so --plan reads it as the real call does (runner._baseline_info), while the
+  # names it, so --plan reads it as the real call does (resolve._baseline_info), while the
   # finished baseline that the sections report stays default-aaaa
   _folder(tmp_path, "hopper", "default-eeee", 21, checkpoints=True, no_contacts=True)
   os.makedirs(tmp_path / "representation")
@@ -327,3 +327,27 @@ def test_conditions_may_write_a_space_as_an_underscore(tmp_path, capsys):
                "[representation:joint positions]", "[representation:pre-trained]"):
     assert want in text
   assert text.count("[representation:pre-trained]: its baseline trains first") == 2
+
+
+def test_a_pretrained_program_is_early_unless_the_last_program_trains_its_baseline(tmp_path):
+  """--plan's call order for representation on Walker2D then Hopper (nothing trained): the
+  first pass trains Walker2D's baseline (+ no contacts), its joint positions, then Hopper's
+  baseline (+ no contacts); Walker2D's pre-trained program compiles beside Hopper's training
+  (its baseline finished before: resolve.early_actor_stages), Hopper's phase too (a stand-in
+  period: stage2_ahead), Hopper's pre-trained not (the last program trains its baseline)."""
+  from envdesign_jax.study.jobs import group_jobs, standin_job
+  from envdesign_jax.study.plan import _as_called
+  from envdesign_jax.study.runner import _plan
+  from envdesign_jax.study.train import _program
+  s, sec = _settings(tmp_path), [SECTIONS["representation"]]
+  entries = _plan(sec, ["walker2d", "hopper"], s)
+  waiting = {_program(g) for g in group_jobs([standin_job(e.robot, e.cond, CONFIG)
+                                               for e in entries if e.job is None])}
+  first, second = _as_called(entries, entries, sec, s, None, waiting)
+  assert [p.robot for p in first] == ["walker2d", "walker2d", "hopper"]
+  got = {(p.robot, p.early) for p in second}
+  assert len(second) == 3 and got == {("walker2d", True), ("hopper", True), ("hopper", False)}
+  # Hopper alone: its pre-trained program reads the actor of the last program's baseline
+  alone = _plan(sec, ["hopper"], s)
+  _, second = _as_called(alone, alone, sec, s, None, waiting)
+  assert sorted(p.early for p in second) == [False, True]             # pre-trained, phase

@@ -18,7 +18,8 @@ from envdesign_jax.run.representation import actor_key, check_pinned, relocate, 
 from envdesign_jax.study import SECTIONS, Settings
 from envdesign_jax.study import train as study_train
 from envdesign_jax.study.jobs import folder_name, locate, make_job, read_folder
-from envdesign_jax.study.runner import _baseline_actor, _plan, _resolve
+from envdesign_jax.study.resolve import _baseline_actor, _resolve, early_actor_stages
+from envdesign_jax.study.runner import _plan, collect
 from envdesign_jax.study.stages import best_seed
 from envdesign_jax.td3 import TD3Config
 
@@ -102,8 +103,9 @@ def test_a_finished_pretrained_run_trained_elsewhere_is_its_job(tmp_path):
   name = folder_name([then], TINY, SEEDS)
   _folder(tmp_path, name, 3, then.record(TINY, SEEDS))
   s = _settings(tmp_path)
-  job, why = _baseline_actor(s, "hopper", _info(base), dict(PRE.options), PRE)
-  assert why == "" and job.representation == f"{base}:1@2"   # no checkpoint asked for
+  job, why, shown = _baseline_actor(s, "hopper", _info(base), dict(PRE.options), PRE)
+  assert why == "" and shown is None
+  assert job.representation == f"{base}:1@2"                # no checkpoint asked for
   found = locate(job, s.out, s.config, s.seeds)
   assert found is not None and found.finished and os.path.basename(found.path) == name
   assert folder_name([job], TINY, SEEDS) == name        # the same folder wherever it lies
@@ -114,11 +116,36 @@ def test_no_finished_run_and_no_checkpoint_waits_with_the_reason(tmp_path):
   # an unfinished run on that actor, and a finished one on another seed, do not count
   _folder(tmp_path, "default+representation-bbbb", 2, _record(f"{base}:1@2"))
   _folder(tmp_path, "default+representation-cccc", 3, _record(f"{base}:0@2"))
-  job, why = _baseline_actor(_settings(tmp_path), "hopper", _info(base), dict(PRE.options), PRE)
+  s = _settings(tmp_path)
+  job, why, shown = _baseline_actor(s, "hopper", _info(base), dict(PRE.options), PRE)
   assert job is None
   assert "cannot be read" in why and "has no checkpoint 2" in why and "default-aaaa" in why
   # the folder named as the status tables name it, not by this machine's path
   assert "'runs/hopper/default-aaaa' has no checkpoint 2" in why and str(tmp_path) not in why
+  # the unfinished run is the job's own: shown (not trained) where the report lists the runs
+  assert os.path.basename(locate(shown, s.out, s.config, s.seeds).path) == \
+      "default+representation-bbbb"
+
+
+def test_a_cut_pretrained_run_whose_baseline_has_no_checkpoint_is_reported_partial(tmp_path):
+  """A device's cut pre-trained run, collected without checkpoints (results/, 2026-12-24:
+  Walker2D's, cut at 16 of 20 periods): the report lists it partial, with its folder, its
+  curves and why it cannot resume; no job trains it."""
+  base = _folder(tmp_path, "default-aaaa", 3)
+  part = _folder(tmp_path, "default+representation-bbbb", 2, _record(f"{base}:0@2"),
+                 returns=lambda c, seed, i: 10.0 * i + seed)
+  s = _settings(tmp_path)
+  entries = _plan([SECTIONS["representation"]], ["hopper"], s)
+  _resolve(entries, [SECTIONS["representation"]], s)   # the baseline: seeds tie, seed 0
+  pre = next(e for e in entries if e.cond.name == "pre-trained")
+  assert pre.job is None and "has no checkpoint 2" in pre.note
+  curves, status = collect("representation", entries, s)
+  row = next(r for r in status if r["condition"] == "pre-trained")
+  assert row["folder"] == os.path.relpath(part, s.out) and row["evaluations"] == 2
+  assert row["status"].startswith("partial (2 of 3 evaluations); it cannot resume here: the "
+                                  "baseline's policies cannot be read")
+  mine = curves[curves.condition == "pre-trained"]
+  assert sorted(mine.test_return) == [0.0, 1.0, 10.0, 11.0] and not mine.finished.any()
 
 
 def _checkpoint(run_dir, step, manifest):
@@ -168,10 +195,12 @@ def test_the_pre_trained_job_pins_the_baseline_s_last_checkpoint(tmp_path):
 
 def test_an_unfinished_run_under_an_older_folder_name_is_resumed(tmp_path, monkeypatch):
   base = _folder(tmp_path, "default-aaaa", 3)
-  job, _ = _baseline_actor(_settings(tmp_path), "hopper", _info(base), dict(PRE.options), PRE)
+  job, _, _ = _baseline_actor(_settings(tmp_path), "hopper", _info(base), dict(PRE.options),
+                              PRE)
   assert job is None                       # no checkpoint yet: give it one
   _checkpoint(base, 2, "{}")
-  job, _ = _baseline_actor(_settings(tmp_path), "hopper", _info(base), dict(PRE.options), PRE)
+  job, _, _ = _baseline_actor(_settings(tmp_path), "hopper", _info(base), dict(PRE.options),
+                              PRE)
   old = _folder(tmp_path, "default+representation-0123abcd", 2, job.record(TINY, SEEDS))
   seen = []
   monkeypatch.setattr(study_train, "train_run", lambda robot, config, seeds, path, **kw:
@@ -332,3 +361,28 @@ def test_the_stage_source_stays_the_cached_copy_of_the_baseline(tmp_path):
   _folder(tmp_path, "default-aaaa", 2)                     # cut off: not finished
   note = _pre_trained_note(tmp_path)
   assert "cannot be read" in note and "default-zzzz" in note
+
+
+def test_a_pretrained_program_whose_baseline_finished_is_compiled_early(tmp_path):
+  """early_actor_stages (what the first pass's last program compiles ahead beside its
+  training): the pre-trained job once its baseline is finished with its last checkpoint, as the
+  second pass will make it; nothing while the baseline is to train, once the pre-trained run is
+  finished, or where --conditions leaves it out. The call's own entries are left unresolved."""
+  sec = [SECTIONS["representation"]]
+  s = _settings(tmp_path)
+  entries = _plan(sec, ["hopper"], s)
+  pre = next(e for e in entries if e.cond.name == "pre-trained")
+  assert early_actor_stages(entries, sec, s) == []                  # no baseline yet
+  base = _folder(tmp_path, "default-aaaa", 3, returns=lambda c, seed, i: 5.0 * seed)
+  assert early_actor_stages(entries, sec, s) == []                  # no checkpoint 2
+  _checkpoint(base, 2, "{}")
+  got = early_actor_stages(entries, sec, s)
+  assert len(got) == 1 and len(got[0]) == 1
+  assert got[0][0].representation == f"{os.path.abspath(base)}:1@2"     # the best seed, 1
+  assert pre.job is None and pre.note == ""                         # entries untouched
+  again = _plan(sec, ["hopper"], s)
+  _resolve(again, sec, s)                     # the second pass's job: the same program
+  assert next(e for e in again if e.cond.name == "pre-trained").job == got[0][0]
+  assert early_actor_stages(entries, sec, s, only=("baseline", "phase")) == []
+  _folder(tmp_path, folder_name(got[0], TINY, SEEDS), 3, got[0][0].record(TINY, SEEDS))
+  assert early_actor_stages(entries, sec, s) == []                  # finished already

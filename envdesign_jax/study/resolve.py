@@ -1,0 +1,163 @@
+"""Resolving the study's stage-2 conditions: the trained baseline a stage reads (its best seed,
+the gait period of its episode: cached in <section>/stages.json) and the jobs the stages make,
+a pre-trained representation pinned to the baseline's last checkpoint; and which of those
+programs can compile before the second pass begins (early_actor_stages)."""
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import re
+
+from envdesign_jax.run.files import write_json
+from envdesign_jax.run.representation import check_pinned
+from envdesign_jax.run.summary import diverged_seeds
+from envdesign_jax.study import stages
+from envdesign_jax.study.jobs import (
+  Job,
+  group_jobs,
+  job_curves,
+  locate,
+  make_job,
+  stage_source,
+  trained_id,
+)
+from envdesign_jax.study.sections import BASELINE, PERIOD, Condition, Section
+from envdesign_jax.study.train import Settings, unfinished
+
+
+def _stage_file(s: Settings, section: str) -> str:
+  return os.path.join(s.out, section, "stages.json")
+
+
+def _read_json(path: str) -> dict:
+  if not os.path.isfile(path):
+    return {}
+  with open(path) as f:
+    return json.load(f)
+
+
+def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: bool) -> dict:
+  """{"folder", "seed", "period"...} of the section's trained baseline on ``robot`` (cached in
+  <section>/stages.json) with its "job" and "run" folder (not cached), or {"waiting": why}
+  while the baseline is not finished. The run is jobs.stage_source's: the cached folder while
+  it holds the baseline finished (a copy trained again for its checkpoints, beside the one
+  the sections report), else the located one."""
+  ref = next(e for e in entries if e.section == sec.name and e.robot == robot
+             and e.cond.name == sec.reference)
+  cache = _read_json(_stage_file(s, sec.name))
+  info = cache.get(robot, {})
+  folder = stage_source(ref.job, s.out, s.config, s.seeds, info)
+  if folder is None or not folder.finished:
+    return {"waiting": f"its stage needs the finished {sec.reference!r} run first"}
+  # an older cache also kept the baseline's absolute "RUN_DIR:SEED" (now pinned in _baseline_actor)
+  changed = info.pop("representation", None) is not None
+  # which training of the folder the entry was read from: a folder trained again under the same
+  # name (removed and retrained, or a baseline trained anew from a seeded copy) is read again;
+  # an entry written before it named one is taken for the folder's present training
+  trained = trained_id(folder.path)
+  if info and "trained" not in info and info.get("folder") == os.path.basename(folder.path):
+    info["trained"], changed = trained, True
+  if info.get("folder") != os.path.basename(folder.path) or (need_period and
+                                                             "period" not in info) \
+          or info.get("trained") != trained:
+    stages.check_baseline_first(ref.job, folder)
+    try:
+      info = {"folder": os.path.basename(folder.path), "seed": stages.best_seed(ref.job, folder),
+              "trained": trained}
+    except ValueError as e:         # every seed diverged
+      return {"waiting": _rel(e, s)}
+    if need_period:
+      try:
+        info["period"] = stages.gait_period(ref.job, folder, info["seed"])
+      except ValueError as e:       # e.g. a folder unpacked without its checkpoints
+        return {"waiting": f"the baseline's policies cannot be read ({_rel(e, s)})"}
+    cache[robot], changed = info, True
+  if changed:
+    os.makedirs(os.path.dirname(_stage_file(s, sec.name)), exist_ok=True)
+    write_json(_stage_file(s, sec.name), cache)
+  return {**info, "job": ref.job, "run": folder}
+
+
+def _resolve(entries, sections, s: Settings):
+  """Jobs for the stage-2 conditions whose baseline is trained (placeholders filled in)."""
+  by_name = {sec.name: sec for sec in sections}
+  for e in entries:
+    if e.job is not None:
+      continue
+    sec = by_name[e.section]
+    need_period = PERIOD in e.cond.options.values()
+    info = _baseline_info(sec, e.robot, entries, s, need_period)
+    if "waiting" in info:
+      e.note = info["waiting"]
+      continue
+    opts = dict(e.cond.options)
+    if need_period:
+      period = info["period"]["period"] or s.phase_period_fallback
+      if period is None:
+        e.note = (f"no gait period found in the baseline's episode "
+                  f"({info['period']['reason']}); --phase-period-fallback gives one")
+        continue
+      opts = {k: (float(period) if v == PERIOD else v) for k, v in opts.items()}
+    if e.cond.representation == BASELINE:
+      e.job, e.note, e.shown = _baseline_actor(s, e.robot, info, opts, e.cond)
+    else:
+      e.job = make_job(e.robot, dataclasses.replace(e.cond, options=opts), s.config)
+
+
+def _baseline_actor(s: Settings, robot: str, info: dict, opts: dict,
+                    cond: Condition) -> tuple[Job | None, str, Job | None]:
+  """(job, "", None) of a condition on the baseline actor ``info`` names, pinned to the finished
+  baseline's last checkpoint (its step follows from the run's config, so a results tree copied
+  without checkpoints still finds its finished runs: jobs compare the actor by folder name,
+  seed and step); (None, why, the job if a partial run of it is here) when that run is still
+  to train and the checkpoint is missing."""
+  run = info["run"]
+  final_step = run.n_total - 1        # the checkpoint a finished run saves last (run.runner)
+  rep = f"{os.path.abspath(run.path)}:{info['seed']}@{final_step}"
+  job = make_job(robot, dataclasses.replace(cond, options=opts, representation=rep), s.config)
+  done = locate(job, s.out, s.config, s.seeds)
+  if done is None or not done.finished:
+    try:
+      check_pinned(rep)
+    except ValueError as e:       # e.g. a folder unpacked without its checkpoints
+      shown = job if done is not None else None
+      # run.runner writes no checkpoint after a segment where any run of the program diverged
+      own = diverged_seeds(job_curves(info["job"], run))
+      bad = own or diverged_seeds(run.curves)
+      if bad:
+        who = "the baseline" if own else "another condition of the baseline's program"
+        runs = "; ".join(f"{c}: seed(s) {' '.join(map(str, v))}" for c, v in bad.items())
+        return None, (f"{who} diverged ({runs}) in its last segment, so the baseline's last "
+                      f"checkpoint ({final_step}) was never written: retrain it "
+                      f"(remove {run.path})"), shown
+      return None, f"the baseline's policies cannot be read ({_rel(e, s)})", shown
+  return job, "", None
+
+
+def _rel(e, s: Settings) -> str:
+  """``e``'s text (an exception or a str) with the run folders' paths relative to the study's
+  folder (runs/...), as the status tables name them, not this machine's: ``s.out`` replaced
+  where a path starts with it (not inside another path)."""
+  text = str(e)
+  roots = {os.path.abspath(s.out), os.path.normpath(s.out), s.out.rstrip(os.sep)}
+  for root in sorted(roots, key=len, reverse=True):
+    text = re.sub(r"(?<![\w./-])" + re.escape(root + os.sep), "", text)
+  return text
+
+
+def early_actor_stages(entries, sections, s: Settings, only=None) -> list[list[Job]]:
+  """The stage-2 programs on a trained actor (pre-trained) whose baseline has finished by now
+  and that no finished folder holds, grouped as they will train, so that run.ahead can compile
+  them while the first pass's last program trains (study.train.train_jobs asks when that one
+  begins). Until 2026-12-24 the second pass's first such program compiled in front of its
+  training: Walker2D's pre-trained program 158 s on an H100, its baseline finished two
+  programs before. Resolved on copies of ``entries`` (the call resolves its own after the
+  first pass); the phase conditions are left out (stage2_ahead's, and their period needs
+  rollouts of the baseline)."""
+  copies = [dataclasses.replace(e) for e in entries
+            if e.job is not None or (e.cond.representation == BASELINE
+                                     and (only is None or e.cond.name in only))]
+  _resolve(copies, sections, s)
+  made = [c.job for c in copies if c.job is not None and c.cond.representation == BASELINE]
+  return group_jobs(unfinished(made, s))
