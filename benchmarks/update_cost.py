@@ -87,9 +87,9 @@ def main(argv=None) -> int:
   rows = [measure(int(n), a.obs + int(e), a.act, hidden, a.batch, a.repeats, int(e))
           for n in a.runs.split(",") for e in a.extra_dims.split(",")]
   lines = [f"## TD3 gradient iteration alone on {machine_name()} {a.label}", "",
-           f"jax {jax.__version__}; obs {a.obs}, act {a.act}, networks {a.hidden}, batch "
-           f"{a.batch}; 2 critic updates + 1 actor/target update per iteration; median of "
-           f"{a.repeats}.", "",
+           f"jax {jax.__version__}; obs {a.obs} (+ the extra dims of each row), act {a.act}, "
+           f"networks {a.hidden}, batch {a.batch}; 2 critic updates + 1 actor/target update "
+           f"per iteration; median of {a.repeats}.", "",
            "| runs | extra dims | dot instructions | fusions | wall per iteration (us) "
            "| per run (us) |",
            "|---:|---:|---:|---:|---:|---:|"]

@@ -16,8 +16,9 @@ program's estimate counts its compile, so their sum is an upper bound by up to o
 program (and by the part already trained for a run cut off that resumes: it is counted whole, as
 a study call on a GPU keeps no replay buffer and starts such a run over).
 ``GpuTimings.as_called`` lays the compiles out as one call runs them (study.train, run.ahead):
-only the call's first program, and a second-pass program that reads the actor of a baseline the
-first pass's last program trained, compile in front of their training; every other compiles while
+only the call's first program and the second pass's first where nothing compiled it early (on
+the actor of a baseline the first pass's last program trained, or a phase program whose baseline
+finished before the call) compile in front of their training; every other compiles while
 the one before it trains, and shows only where it takes longer than that training. Runs of the
 same robot differ by about 20 % in their step (more runs, another card), so this is a guide for
 planning, not a measurement.

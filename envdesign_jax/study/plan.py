@@ -129,7 +129,8 @@ def _as_called(planned, entries, sections, s: Settings, only, waiting) -> list[l
   todo = group_jobs(unfinished([e.job for e in entries if e.job is not None], s))
   early = {_program(g) for g in stage2_ahead(planned, sections, s, only)}
   # a stage on the baseline's actor compiles beside the first pass's last program when its
-  # baseline is finished by then (resolve.early_actor_stages): trained before it, or before
+  # baseline is finished by then (resolve.early_actor_stages): trained by an earlier program
+  # of the pass, or before the call
   ref = {sec.name: sec.reference for sec in sections}
   base = {(e.section, e.robot): e.job for e in planned if e.cond.name == ref[e.section]}
   last = set(todo[-1]) if todo else set()

@@ -153,8 +153,9 @@ def early_actor_stages(entries, sections, s: Settings, only=None) -> list[list[J
   begins). Until 2026-12-24 the second pass's first such program compiled in front of its
   training: Walker2D's pre-trained program 158 s on an H100, its baseline finished two
   programs before. Resolved on copies of ``entries`` (the call resolves its own after the
-  first pass); the phase conditions are left out (stage2_ahead's, and their period needs
-  rollouts of the baseline)."""
+  first pass), though the baselines' entries in <section>/stages.json are written now, as the
+  second pass would write them; the phase conditions are left out (stage2_ahead's, and their
+  period needs rollouts of the baseline)."""
   copies = [dataclasses.replace(e) for e in entries
             if e.job is not None or (e.cond.representation == BASELINE
                                      and (only is None or e.cond.name in only))]

@@ -226,6 +226,15 @@ def collect(sec_name: str, entries, s: Settings) -> tuple[pd.DataFrame, list[dic
   return curves, status
 
 
+def _early(entries, sections, s: Settings, only):
+  """train_jobs' ``then``: what the first pass's last program compiles beside it, the phase
+  stand-ins of every baseline that is to train (stage2_ahead, taken now: once a baseline has
+  trained earlier in the pass it would leave its phase program out) and the pre-trained
+  programs of the baselines finished by the time that program begins."""
+  phase = stage2_ahead(entries, sections, s, only)
+  return lambda: phase + early_actor_stages(entries, sections, s, only)
+
+
 def run_sections(sections: list[Section], robots, s: Settings, command: str,
                  train: bool = True, only=None) -> dict:
   """Trains what is missing of ``sections`` (on ``robots``, default each section's own; of the
@@ -242,8 +251,7 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
   try:
     if train:
       taken = train_jobs(jobs(), s, trained=trained, ahead=ahead,
-                         then=lambda: stage2_ahead(entries, sections, s, only)
-                         + early_actor_stages(entries, sections, s, only))
+                         then=_early(entries, sections, s, only))
     everyone = _report_entries(sections, robots, entries, s)
     _resolve(everyone, sections, s)
     if train:   # only the jobs the stages have just made possible: no group the first pass

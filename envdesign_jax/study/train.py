@@ -125,6 +125,19 @@ class _Begin:
       self._ahead.start(name, **kwargs)
 
 
+def _then(then, log) -> list[list[Job]]:
+  """train_jobs' ``then`` groups (asked now if a function). Only compile time hangs on them:
+  an error while finding them is logged, and nothing compiles early, rather than stopping
+  the program about to train."""
+  if not callable(then):
+    return list(then)
+  try:
+    return list(then())
+  except Exception:  # noqa: BLE001 - e.g. an unreadable stages.json; the second pass says it
+    log(f"[study] nothing compiled beside the last program:\n{traceback.format_exc()}")
+    return []
+
+
 def unfinished(jobs, s: Settings) -> list[Job]:
   """``jobs``, each once and in order, but those a finished folder under ``s.out`` holds."""
   return [j for j in dict.fromkeys(jobs)
@@ -168,7 +181,7 @@ def train_jobs(jobs: list[Job], s: Settings, skip=(), trained: set | None = None
           log(f"[study] program {i + 1}/{len(groups)}: {note}")
         nxt = next((k for k in range(i + 1, len(groups)) if paths[k] not in skip), None)
         # the last: the stage-2 programs that need no trained actor
-        nexts = [groups[nxt]] if nxt is not None else list(then() if callable(then) else then)
+        nexts = [groups[nxt]] if nxt is not None else _then(then, log)
       begin = _Begin(ahead, nexts, s)
       old = read_folder(path)
       # a checkpoint without the replay buffer cannot resume exactly: such a run starts over

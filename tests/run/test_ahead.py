@@ -194,9 +194,8 @@ def test_a_phase_program_compiles_before_its_baseline_is_trained(tmp_path, monke
   assert study_train.stage2_ahead(_plan(rep, ["hopper"], s), rep, s) == []
 
 
-
 def test_the_last_program_asks_what_to_compile_beside_it_when_it_begins(tmp_path, monkeypatch):
-  """``then`` given as a function (runner: stage2_ahead + resolve.early_actor_stages) is asked
+  """``then`` given as a function (runner._early: stage2_ahead + early_actor_stages) is asked
   once, when the pass's last program begins (after the programs before it trained: a baseline
   they finished can be read then), and what it gives compiles while that program trains."""
   events = []
