@@ -43,3 +43,31 @@ def test_cross_evaluation_refuses_bad_values_before_training(tmp_path, capsys):
     assert e.value.code != 0
     assert match in capsys.readouterr().err + str(e.value.code)
   assert not os.path.exists(out)
+
+
+def test_collect_check_names_a_run_folder_another_training_replaces(tmp_path, capsys):
+  """experiments/gpu/collect_check.py: a folder of the same name trained at another time (a
+  baseline trained again on the device) is unpacked but named in a warning; the same training
+  grown longer (a resumed run) is not; shorter curves are refused."""
+  spec = importlib.util.spec_from_file_location(
+      "collect_check", os.path.join(os.path.dirname(__file__), "..", "experiments", "gpu",
+                                    "collect_check.py"))
+  check = importlib.util.module_from_spec(spec)
+  spec.loader.exec_module(check)
+
+  def folder(root, name, started, n_rows):
+    d = tmp_path / root / "runs" / "hopper" / name
+    d.mkdir(parents=True)
+    (d / "run_info.json").write_text(f'[{{"started_utc": "{started}"}}]')
+    (d / "curves.csv").write_text("env_steps,seed\n" + "".join(f"{i},0\n" for i in range(n_rows)))
+  folder("dest", "default-aaaa", "2026-12-23T22:04", 3)
+  folder("dest", "default-bbbb", "2026-12-21T18:00", 2)
+  folder("new", "default-aaaa", "2026-12-24T00:28", 3)        # trained again
+  folder("new", "default-bbbb", "2026-12-21T18:00", 3)        # the same run, resumed
+  check.main(str(tmp_path / "new"), str(tmp_path / "dest"))
+  out = capsys.readouterr().out
+  assert "WARNING" in out and "runs/hopper/default-aaaa: trained 2026-12-23T22:04" in out
+  assert "2026-12-24T00:28 in the archive" in out and "default-bbbb" not in out
+  folder("short", "default-bbbb", "2026-12-21T18:00", 1)
+  with pytest.raises(SystemExit, match="runs/hopper/default-bbbb: .* has 2 curve rows"):
+    check.main(str(tmp_path / "short"), str(tmp_path / "dest"))

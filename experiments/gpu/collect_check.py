@@ -2,7 +2,10 @@
   python3 experiments/gpu/collect_check.py UNPACKED_STUDY DEST
 exits with a message naming what would be lost (and unpacks nothing) where the archive would
 replace a section of DEST by one of other seeds or budget, by one covering fewer robots, or by
-none yet, or a run folder's curves by shorter ones. Standard library only."""
+none yet, or a run folder's curves by shorter ones. A run folder that another training replaces
+(same name, a run_info.json that started at another time: a baseline trained again on the device
+as a stage's source, 2026-12-24) is unpacked, and named in a warning: the sections that reported
+the earlier training now report this one. Standard library only."""
 import csv
 import json
 import os
@@ -24,8 +27,18 @@ def rows(path):
     return sum(1 for _ in csv.DictReader(f))
 
 
+def started(run_dir):
+  """When the folder's training first started (run_info.json's first record), or None."""
+  try:
+    with open(os.path.join(run_dir, "run_info.json")) as f:
+      records = json.load(f)
+    return records[0].get("started_utc") if isinstance(records, list) and records else None
+  except (OSError, ValueError, AttributeError):
+    return None
+
+
 def main(new: str, dest: str) -> None:
-  bad = []
+  bad, replaced = [], []
   for name in sorted(os.listdir(new)):
     if name == "runs" or not os.path.isdir(os.path.join(new, name)):
       continue
@@ -49,10 +62,18 @@ def main(new: str, dest: str) -> None:
       here = rows(os.path.join(runs, robot, folder, "curves.csv"))
       if here < there:      # e.g. a cut-off run started again from zero and cut off earlier
         bad.append(f"runs/{robot}/{folder}: {dest} has {there} curve rows, the archive {here}")
+      was, now = (started(os.path.join(r, robot, folder))
+                  for r in (os.path.join(dest, "runs"), runs))
+      if was and now and was != now:
+        replaced.append(f"runs/{robot}/{folder}: trained {was} in {dest}, {now} in the archive")
   if bad:
     sys.exit("collect_study.sh: nothing unpacked, it would replace what is there:\n  "
              + "\n  ".join(bad) + "\nunpack into a folder of its own, e.g. "
              f"bash experiments/gpu/collect_study.sh TGZ {dest.rstrip('/')}_2")
+  if replaced:
+    print("collect_study.sh: WARNING, another training replaces these run folders (the "
+          "sections that reported the earlier one now report this one; `git diff` shows it, "
+          "and the earlier copy stays in git):\n  " + "\n  ".join(replaced))
 
 
 if __name__ == "__main__":

@@ -11,7 +11,9 @@
 # one of other seeds or another budget, by one that covers fewer robots (study.sh starts the
 # device from results/ so that its sections cover the robots run before; SEED_FROM= turns that
 # off), or by none (an archive packed before the section was written), or a run folder's curves
-# by shorter ones. Unpack such an archive into a folder of its own (the second argument).
+# by shorter ones. Unpack such an archive into a folder of its own (the second argument). It
+# unpacks, with a WARNING naming them, run folders that another training replaces (the same
+# name trained anew on the device: check `git diff` of the sections that reported them).
 set -euo pipefail
 tgz=$1; dest=${2:-results}
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
