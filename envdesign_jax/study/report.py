@@ -133,17 +133,24 @@ def finding_line(f: dict) -> str:
   return head + f"{end} in final test return, {speed} by the area under the curve" + tail
 
 
-def figure(curves: pd.DataFrame, path: str, title: str):
-  """One panel per robot: per condition the mean test return over seeds and its 95 % band."""
+def figure(curves: pd.DataFrame, path: str, title: str) -> list[str]:
+  """One panel per robot: per condition the mean test return over seeds and its 95 % band, a
+  condition whose runs are not all finished labelled with where they stop ("cut at N").
+  Returns the legend labels, panel by panel."""
   ok = curves[np.isfinite(curves["test_return"])] if not curves.empty else curves
   robots = list(dict.fromkeys(ok["robot"])) if not ok.empty else []
+  cut = ({k for k, g in ok.groupby(["robot", "condition"]) if not g["finished"].astype(bool).all()}
+         if robots and "finished" in ok.columns else set())
+  labels = []
   fig = Figure(figsize=(max(6.4, 4.6 * len(robots)), 4.0))
   axes = fig.subplots(1, max(1, len(robots)), squeeze=False)[0]
   band = stats.curve_band(ok, by=("robot", "condition"), level=LEVEL) if robots else None
   for ax, robot in zip(axes, robots):
     for cond, g in band[band.robot == robot].groupby("condition", sort=False):
       n = int(g["n"].max())
-      ax.plot(g.env_steps, g["mean"], label=f"{cond} ({n} seeds)")
+      stop = f", cut at {int(g.env_steps.max())}" if (robot, cond) in cut else ""
+      labels.append(f"{cond} ({n} seeds{stop})")
+      ax.plot(g.env_steps, g["mean"], label=labels[-1])
       ax.fill_between(g.env_steps, g["lo"], g["hi"], alpha=0.2)
     ax.set_title(robot)
     ax.set_xlabel("env steps")
@@ -153,6 +160,7 @@ def figure(curves: pd.DataFrame, path: str, title: str):
   fig.suptitle(title, fontsize=10)
   fig.tight_layout()
   fig.savefig(path, dpi=110)
+  return labels
 
 
 # a section none of whose own programs has trained yet (its finished runs are another section's,

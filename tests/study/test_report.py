@@ -70,6 +70,17 @@ def test_unfinished_runs_stay_out_of_table_and_findings():
   assert "| hopper | base | 1 | 4.0 [4.0, 4.0] | 3.0 [3.0, 3.0] |" in report.table_markdown(t)
 
 
+def test_the_figure_says_where_a_cut_condition_stops(tmp_path):
+  """A condition whose runs are not all finished (a cut run, shown to where it got) is
+  labelled "cut at N" in the figure's legend; finished ones are not."""
+  df = _curves({("base", s): [1, 2, 3, 4, 5] for s in range(2)})
+  part = _curves({("cut", s): [1, 1, 1] + [0, 0] for s in range(2)})
+  part = part[part.env_steps <= 200].assign(finished=False)
+  labels = report.figure(pd.concat([df, part]), str(tmp_path / "f.png"), "t")
+  assert labels == ["base (2 seeds)", "cut (2 seeds, cut at 200)"]
+  assert os.path.getsize(tmp_path / "f.png") > 0
+
+
 def test_study_md_is_made_of_the_sections_findings(tmp_path):
   df = _curves({**{("base", s): [0.0] * 5 for s in range(3)},
                 **{("up", s): [10.0] * 5 for s in range(3)}})
