@@ -18,40 +18,17 @@ from envdesign_jax.run.representation import actor_key, check_pinned, relocate, 
 from envdesign_jax.study import SECTIONS, Settings
 from envdesign_jax.study import train as study_train
 from envdesign_jax.study.jobs import folder_name, locate, make_job, read_folder
-from envdesign_jax.study.resolve import _baseline_actor, _resolve, early_actor_stages
+from envdesign_jax.study.resolve import _baseline_actor, _resolve
 from envdesign_jax.study.runner import _plan, collect
 from envdesign_jax.study.stages import best_seed
-from envdesign_jax.td3 import TD3Config
+from tests.helpers.study_folders import SEEDS, TINY
+from tests.helpers.study_folders import checkpoint as _checkpoint
+from tests.helpers.study_folders import run_folder as _folder
+from tests.helpers.study_folders import settings as _settings
 
-TINY = TD3Config(total_steps=400, start_steps=200, eval_every=200)
-SEEDS = (0, 1)
 PRE = next(c for c in SECTIONS["representation"].conditions("hopper", 400)
            if c.name == "pre-trained")
 
-
-def _folder(root, name, n_evals, record=None, returns=None, conditions=("default",)):
-  """A run folder as train_run leaves it, without checkpoints: config.json and curves.csv with
-  ``n_evals`` evaluations of each seed (3 = finished at 400 steps, eval every 200) of each of
-  ``conditions`` (labels: "default" or "infinite_bootstrap=1.0"), the test return of
-  evaluation i ``returns(condition, seed, i)`` (1.0 without). Written once, before any read."""
-  d = os.path.join(root, "runs", "hopper", name)
-  os.makedirs(d)
-  record = record or {"robot": "hopper", "td3": TINY.to_dict(), "seeds": list(SEEDS),
-                      "env_kwargs": {}, "eval_kwargs": {}, "curriculum": {},
-                      "representation": None}
-  traced = [{} if c == "default" else {"infinite_bootstrap": 1.0} for c in conditions]
-  with open(os.path.join(d, "config.json"), "w") as f:
-    json.dump({**record, "conditions": traced}, f)
-  value = returns or (lambda c, seed, i: 1.0)
-  with open(os.path.join(d, "curves.csv"), "w") as f:
-    f.write("env_steps,seed,condition,test_return\n")
-    f.write("".join(f"{200 * i},{seed},{c},{value(c, seed, i)}\n" for i in range(n_evals)
-                    for c in conditions for seed in SEEDS))
-  return d
-
-
-def _settings(out):
-  return Settings(TINY, SEEDS, str(out), log=None)
 
 
 def _info(base, seed=1):
@@ -147,12 +124,6 @@ def test_a_cut_pretrained_run_whose_baseline_has_no_checkpoint_is_reported_parti
   mine = curves[curves.condition == "pre-trained"]
   assert sorted(mine.test_return) == [0.0, 1.0, 10.0, 11.0] and not mine.finished.any()
 
-
-def _checkpoint(run_dir, step, manifest):
-  d = os.path.join(run_dir, "checkpoints", str(step))
-  os.makedirs(d)
-  with open(os.path.join(d, "manifest.json"), "w") as f:
-    f.write(manifest)
 
 
 def test_two_folders_of_one_name_are_told_apart_by_their_checkpoints(tmp_path):
@@ -361,64 +332,3 @@ def test_the_stage_source_stays_the_cached_copy_of_the_baseline(tmp_path):
   _folder(tmp_path, "default-aaaa", 2)                     # cut off: not finished
   note = _pre_trained_note(tmp_path)
   assert "cannot be read" in note and "default-zzzz" in note
-
-
-def test_a_pretrained_program_whose_baseline_finished_is_compiled_early(tmp_path):
-  """early_actor_stages (what the first pass's last program compiles ahead beside its
-  training): the pre-trained job once its baseline is finished with its last checkpoint, as the
-  second pass will make it; nothing while the baseline is to train, once the pre-trained run is
-  finished, or where --conditions leaves it out. The call's own entries are left unresolved."""
-  sec = [SECTIONS["representation"]]
-  s = _settings(tmp_path)
-  entries = _plan(sec, ["hopper"], s)
-  pre = next(e for e in entries if e.cond.name == "pre-trained")
-  assert early_actor_stages(entries, sec, s) == []                  # no baseline yet
-  base = _folder(tmp_path, "default-aaaa", 3, returns=lambda c, seed, i: 5.0 * seed)
-  assert early_actor_stages(entries, sec, s) == []                  # no checkpoint 2
-  _checkpoint(base, 2, "{}")
-  got = early_actor_stages(entries, sec, s)
-  assert len(got) == 1 and len(got[0]) == 1
-  assert got[0][0].representation == f"{os.path.abspath(base)}:1@2"     # the best seed, 1
-  assert pre.job is None and pre.note == ""                         # entries untouched
-  again = _plan(sec, ["hopper"], s)
-  _resolve(again, sec, s)                     # the second pass's job: the same program
-  assert next(e for e in again if e.cond.name == "pre-trained").job == got[0][0]
-  assert early_actor_stages(entries, sec, s, only=("baseline", "phase")) == []
-  _folder(tmp_path, folder_name(got[0], TINY, SEEDS), 3, got[0][0].record(TINY, SEEDS))
-  assert early_actor_stages(entries, sec, s) == []                  # finished already
-
-
-def test_the_last_program_compiles_the_phase_of_a_baseline_trained_earlier_in_the_pass(tmp_path):
-  """runner._early: the phase stand-ins are taken when the call begins (their baselines are to
-  train), so a baseline that finishes earlier in the first pass keeps its phase program among
-  what the pass's last program compiles beside it, with its pre-trained program then."""
-  from envdesign_jax.study.jobs import standin_job
-  from envdesign_jax.study.runner import _early
-  sec = [SECTIONS["representation"]]
-  s = _settings(tmp_path)
-  entries = _plan(sec, ["hopper"], s)
-  then = _early(entries, sec, s, None)
-  base = _folder(tmp_path, "default-aaaa", 3)          # the baseline trains ...
-  _checkpoint(base, 2, "{}")
-  got = then()                                         # ... then the last program begins
-  phase = next(e.cond for e in entries if e.cond.name == "phase")
-  assert [standin_job("hopper", phase, TINY)] in got
-  assert [g[0].representation for g in got if g[0].representation] == [f"{base}:0@2"]
-
-
-def test_an_error_finding_the_early_programs_stops_no_training(tmp_path, monkeypatch):
-  """train_jobs asks ``then`` outside any program's try: an error there is logged and nothing
-  compiles early; the program still trains."""
-  from envdesign_jax.study import train as study_train
-  trained, logs = [], []
-  monkeypatch.setattr(study_train, "train_run", lambda robot, config, seeds, path, **kw:
-                      trained.append(path) or types.SimpleNamespace(finished=True))
-
-  def then():
-    raise json.JSONDecodeError("broken stages.json", "", 0)
-  s = Settings(TINY, SEEDS, str(tmp_path), log=logs.append, compile_ahead=True)
-  job = make_job("hopper", next(c for c in SECTIONS["representation"].conditions("hopper", 400)
-                                if c.name == "baseline"), TINY)
-  assert list(study_train.train_jobs([job], s, then=then).values()) == ["finished"]
-  assert len(trained) == 1 and any("nothing compiled beside the last program" in x and
-                                   "broken stages.json" in x for x in logs)
