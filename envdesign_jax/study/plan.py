@@ -17,10 +17,17 @@ import os
 
 from envdesign_jax.study.estimate import GpuTimings, Program, gpu_timings
 from envdesign_jax.study.jobs import Job, group_jobs, locate, read_folder, stage_source, standin_job
-from envdesign_jax.study.resolve import _read_json, _stage_file
+from envdesign_jax.study.resolve import read_json, stage_file
 from envdesign_jax.study.runner import _plan, check_conditions
 from envdesign_jax.study.sections import BASELINE
-from envdesign_jax.study.train import Settings, _folder_for, _program, stage2_ahead, unfinished
+from envdesign_jax.study.train import (
+  Settings,
+  _folder_for,
+  _program,
+  baseline_jobs,
+  stage2_ahead,
+  unfinished,
+)
 
 # _baseline_state's words for a stage-2 program this call can train
 TRAINS_FIRST, BASELINE_FINISHED = "its baseline trains first", "its baseline is finished"
@@ -43,7 +50,7 @@ def _baseline_state(everything, called, sections, section: str, s: Settings) -> 
   ref_name = next(sec.reference for sec in sections if sec.name == section)
   ref = next(e for e in everything if e.section == section and e.cond.name == ref_name)
   f = stage_source(ref.job, s.out, s.config, s.seeds,      # resolve._baseline_info's folder
-                   _read_json(_stage_file(s, section)).get(ref.robot, {}))
+                   read_json(stage_file(s, section)).get(ref.robot, {}))
   if (f is None or not f.finished) and ref.job not in called:
     return (f"its baseline ({ref_name!r}) is not finished and not in --conditions: it cannot "
             "train in this call")
@@ -131,8 +138,7 @@ def _as_called(planned, entries, sections, s: Settings, only, waiting) -> list[l
   # a stage on the baseline's actor compiles beside the first pass's last program when its
   # baseline is finished by then (resolve.early_actor_stages): trained by an earlier program
   # of the pass, or before the call
-  ref = {sec.name: sec.reference for sec in sections}
-  base = {(e.section, e.robot): e.job for e in planned if e.cond.name == ref[e.section]}
+  base = baseline_jobs(planned, sections)
   last = set(todo[-1]) if todo else set()
   early |= {_program([standin_job(e.robot, e.cond, s.config)]) for e in entries
             if e.job is None and e.cond.representation == BASELINE

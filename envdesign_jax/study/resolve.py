@@ -26,11 +26,11 @@ from envdesign_jax.study.sections import BASELINE, PERIOD, Condition, Section
 from envdesign_jax.study.train import Settings, unfinished
 
 
-def _stage_file(s: Settings, section: str) -> str:
+def stage_file(s: Settings, section: str) -> str:
   return os.path.join(s.out, section, "stages.json")
 
 
-def _read_json(path: str) -> dict:
+def read_json(path: str) -> dict:
   if not os.path.isfile(path):
     return {}
   with open(path) as f:
@@ -45,7 +45,7 @@ def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: 
   the sections report), else the located one."""
   ref = next(e for e in entries if e.section == sec.name and e.robot == robot
              and e.cond.name == sec.reference)
-  cache = _read_json(_stage_file(s, sec.name))
+  cache = read_json(stage_file(s, sec.name))
   info = cache.get(robot, {})
   folder = stage_source(ref.job, s.out, s.config, s.seeds, info)
   if folder is None or not folder.finished:
@@ -74,12 +74,12 @@ def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: 
         return {"waiting": f"the baseline's policies cannot be read ({_rel(e, s)})"}
     cache[robot], changed = info, True
   if changed:
-    os.makedirs(os.path.dirname(_stage_file(s, sec.name)), exist_ok=True)
-    write_json(_stage_file(s, sec.name), cache)
+    os.makedirs(os.path.dirname(stage_file(s, sec.name)), exist_ok=True)
+    write_json(stage_file(s, sec.name), cache)
   return {**info, "job": ref.job, "run": folder}
 
 
-def _resolve(entries, sections, s: Settings):
+def resolve_entries(entries, sections, s: Settings):
   """Jobs for the stage-2 conditions whose baseline is trained (placeholders filled in)."""
   by_name = {sec.name: sec for sec in sections}
   for e in entries:
@@ -159,6 +159,6 @@ def early_actor_stages(entries, sections, s: Settings, only=None) -> list[list[J
   copies = [dataclasses.replace(e) for e in entries
             if e.job is not None or (e.cond.representation == BASELINE
                                      and (only is None or e.cond.name in only))]
-  _resolve(copies, sections, s)
+  resolve_entries(copies, sections, s)
   made = [c.job for c in copies if c.job is not None and c.cond.representation == BASELINE]
   return group_jobs(unfinished(made, s))

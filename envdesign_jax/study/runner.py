@@ -13,7 +13,7 @@ from envdesign_jax.run import condition_label
 from envdesign_jax.run.ahead import Ahead
 from envdesign_jax.study import report, stages
 from envdesign_jax.study.jobs import job_curves, locate, make_job, trained_id
-from envdesign_jax.study.resolve import _read_json, _resolve, _stage_file, early_actor_stages
+from envdesign_jax.study.resolve import early_actor_stages, read_json, resolve_entries, stage_file
 from envdesign_jax.study.sections import ALL_ROBOTS, Condition, Section, robots_for
 from envdesign_jax.study.train import ProgramsFailed, Settings, stage2_ahead, train_jobs
 
@@ -253,7 +253,7 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
       taken = train_jobs(jobs(), s, trained=trained, ahead=ahead,
                          then=_early(entries, sections, s, only))
     everyone = _report_entries(sections, robots, entries, s)
-    _resolve(everyone, sections, s)
+    resolve_entries(everyone, sections, s)
     if train:   # only the jobs the stages have just made possible: no group the first pass
       # took up (stopped at the deadline, diverged, ...) is taken up again past --max-minutes
       again = train_jobs(jobs(), s, skip=taken, trained=trained, ahead=ahead)
@@ -264,7 +264,7 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
   for sec in sections:
     gen, notes = _generalisation(sec, everyone, s) if sec.generalisation else (None, [])
     curves, status = collect(sec.name, everyone, s)
-    info = _read_json(_stage_file(s, sec.name))
+    info = read_json(stage_file(s, sec.name))
     # the command is recorded as one that trained the section only where it trained one of the
     # section's programs (a rerun that finds them finished, or has no time to start, did not)
     mine = any(e.job in trained for e in everyone if e.section == sec.name)

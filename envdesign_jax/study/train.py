@@ -85,6 +85,12 @@ def _program(group: list[Job]) -> str:
   return repr((group[0].group_key, len(group)))
 
 
+def baseline_jobs(entries, sections) -> dict[tuple[str, str], Job]:
+  """{(section, robot): the job of the section's reference condition (its baseline)}."""
+  ref = {sec.name: sec.reference for sec in sections}
+  return {(e.section, e.robot): e.job for e in entries if e.cond.name == ref[e.section]}
+
+
 def stage2_ahead(entries, sections, s: Settings, only=None) -> list[list[Job]]:
   """The stage-2 programs that can compile before their baseline is trained, grouped as they
   will train: those reading no actor of it (the phase condition: its period is a traced factor,
@@ -93,8 +99,7 @@ def stage2_ahead(entries, sections, s: Settings, only=None) -> list[list[Job]]:
   for stage 2)."""
   def named(e):
     return only is None or e.cond.name in only
-  ref = {sec.name: sec.reference for sec in sections}
-  base = {(e.section, e.robot): e.job for e in entries if e.cond.name == ref[e.section]}
+  base = baseline_jobs(entries, sections)
   called = {e.job for e in entries if e.job is not None and named(e)}
   out = []
   for e in entries:

@@ -9,7 +9,7 @@ import types
 
 from envdesign_jax.study import SECTIONS, Settings
 from envdesign_jax.study.jobs import folder_name, make_job
-from envdesign_jax.study.resolve import _resolve, early_actor_stages
+from envdesign_jax.study.resolve import early_actor_stages, resolve_entries
 from envdesign_jax.study.runner import _plan
 from tests.helpers.study_folders import SEEDS, TINY
 from tests.helpers.study_folders import checkpoint as _checkpoint
@@ -35,7 +35,7 @@ def test_a_pretrained_program_whose_baseline_finished_is_compiled_early(tmp_path
   assert got[0][0].representation == f"{os.path.abspath(base)}:1@2"     # the best seed, 1
   assert pre.job is None and pre.note == ""                         # entries untouched
   again = _plan(sec, ["hopper"], s)
-  _resolve(again, sec, s)                     # the second pass's job: the same program
+  resolve_entries(again, sec, s)                     # the second pass's job: the same program
   assert next(e for e in again if e.cond.name == "pre-trained").job == got[0][0]
   assert early_actor_stages(entries, sec, s, only=("baseline", "phase")) == []
   _folder(tmp_path, folder_name(got[0], TINY, SEEDS), 3, got[0][0].record(TINY, SEEDS))

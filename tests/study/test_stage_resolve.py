@@ -18,7 +18,7 @@ from envdesign_jax.run.representation import actor_key, check_pinned, relocate, 
 from envdesign_jax.study import SECTIONS, Settings
 from envdesign_jax.study import train as study_train
 from envdesign_jax.study.jobs import folder_name, locate, make_job, read_folder
-from envdesign_jax.study.resolve import _baseline_actor, _resolve
+from envdesign_jax.study.resolve import _baseline_actor, resolve_entries
 from envdesign_jax.study.runner import _plan, collect
 from envdesign_jax.study.stages import best_seed
 from tests.helpers.study_folders import SEEDS, TINY
@@ -113,7 +113,7 @@ def test_a_cut_pretrained_run_whose_baseline_has_no_checkpoint_is_reported_parti
                  returns=lambda c, seed, i: 10.0 * i + seed)
   s = _settings(tmp_path)
   entries = _plan([SECTIONS["representation"]], ["hopper"], s)
-  _resolve(entries, [SECTIONS["representation"]], s)   # the baseline: seeds tie, seed 0
+  resolve_entries(entries, [SECTIONS["representation"]], s)   # the baseline: seeds tie, seed 0
   pre = next(e for e in entries if e.cond.name == "pre-trained")
   assert pre.job is None and "has no checkpoint 2" in pre.note
   curves, status = collect("representation", entries, s)
@@ -159,7 +159,7 @@ def test_the_pre_trained_job_pins_the_baseline_s_last_checkpoint(tmp_path):
   ref = next(e for e in entries if e.cond.name == "baseline")
   assert locate(ref.job, s.out, config, SEEDS).path == base
   _checkpoint(base, 3, "{}")
-  _resolve(entries, [SECTIONS["representation"]], s)
+  resolve_entries(entries, [SECTIONS["representation"]], s)
   pre = next(e for e in entries if e.cond.name == "pre-trained")
   assert pre.note == "" and pre.job.representation == f"{base}:0@3"   # seeds tie: the first
 
@@ -190,7 +190,7 @@ def test_an_older_stage_cache_keeps_its_seed_and_loses_the_absolute_path(tmp_pat
                                           "representation": f"/elsewhere/{base}:1"}}))
   s = _settings(tmp_path)
   entries = _plan([SECTIONS["representation"]], ["hopper"], s)
-  _resolve(entries, [SECTIONS["representation"]], s)
+  resolve_entries(entries, [SECTIONS["representation"]], s)
   pre = next(e for e in entries if e.cond.name == "pre-trained")
   assert pre.job.representation == f"{base}:1@2"
   # taken for the folder's present training (no run_info.json here: "")
@@ -219,7 +219,7 @@ def test_a_baseline_trained_again_under_the_same_name_is_read_again(tmp_path):
 
   def pre_trained():
     entries = _plan([SECTIONS["representation"]], ["hopper"], s)
-    _resolve(entries, [SECTIONS["representation"]], s)
+    resolve_entries(entries, [SECTIONS["representation"]], s)
     return next(e for e in entries if e.cond.name == "pre-trained").job.representation
   assert pre_trained() == f"{base}:0@2"
   assert json.loads(stage.read_text()) == {"hopper": {
@@ -232,7 +232,7 @@ def test_a_baseline_trained_again_under_the_same_name_is_read_again(tmp_path):
 def _pre_trained_note(out) -> str:
   s = _settings(out)
   entries = _plan([SECTIONS["representation"]], ["hopper"], s)
-  _resolve(entries, [SECTIONS["representation"]], s)
+  resolve_entries(entries, [SECTIONS["representation"]], s)
   pre = next(e for e in entries if e.cond.name == "pre-trained")
   assert pre.job is None
   return pre.note
@@ -319,7 +319,7 @@ def test_the_stage_source_stays_the_cached_copy_of_the_baseline(tmp_path):
 
   def pre_trained():
     entries = _plan([SECTIONS["representation"]], ["hopper"], s)
-    _resolve(entries, [SECTIONS["representation"]], s)
+    resolve_entries(entries, [SECTIONS["representation"]], s)
     pre = next(e for e in entries if e.cond.name == "pre-trained")
     assert pre.note == ""
     return pre.job.representation
