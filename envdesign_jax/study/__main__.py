@@ -68,7 +68,7 @@ def build_parser() -> argparse.ArgumentParser:
                  help="phase period T (s) where the baseline's gait gives none (tiny runs)")
   p.add_argument("--conditions", default=None,
                  help="train only these conditions (names as --list gives them, comma separated; "
-                      "_ for a space: no_contacts)")
+                      "_ for a space: no_contacts; ROBOT:NAME for one robot's: hopper:pre-trained)")
   p.add_argument("--report-only", action="store_true", help="rewrite the outputs, train nothing")
   p.add_argument("--compile-ahead", default="auto", choices=("auto", "on", "off"),
                  help="compile the next program while one trains (auto: on a GPU/TPU, not on "

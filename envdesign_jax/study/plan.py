@@ -19,7 +19,7 @@ from envdesign_jax.study.estimate import GpuTimings, Program, gpu_timings
 from envdesign_jax.study.jobs import Job, group_jobs, locate, read_folder, stage_source, standin_job
 from envdesign_jax.study.resolve import read_json, stage_file
 from envdesign_jax.study.runner import _plan, check_conditions
-from envdesign_jax.study.sections import BASELINE
+from envdesign_jax.study.sections import BASELINE, wanted
 from envdesign_jax.study.train import (
   Settings,
   _folder_for,
@@ -155,7 +155,7 @@ def describe(sections, robots, s: Settings, only=None, timings_from: str | None 
   can be estimated from the folder it was seeded from."""
   only = check_conditions(sections, robots, s.config.total_steps, only)
   planned = _plan(sections, robots, s)
-  entries = [e for e in planned if only is None or e.cond.name in only]
+  entries = [e for e in planned if wanted(only, e.robot, e.cond.name)]
   n_seeds = len(s.seeds)
   lines = [f"plan: {', '.join(sec.name for sec in sections)}; {n_seeds} seed(s) x "
            f"{s.config.total_steps} env steps per run; under {s.out}"]

@@ -22,7 +22,7 @@ from envdesign_jax.study.jobs import (
   stage_source,
   trained_id,
 )
-from envdesign_jax.study.sections import BASELINE, PERIOD, Condition, Section
+from envdesign_jax.study.sections import BASELINE, PERIOD, Condition, Section, wanted
 from envdesign_jax.study.train import Settings, unfinished
 
 
@@ -158,7 +158,7 @@ def early_actor_stages(entries, sections, s: Settings, only=None) -> list[list[J
   period needs rollouts of the baseline)."""
   copies = [dataclasses.replace(e) for e in entries
             if e.job is not None or (e.cond.representation == BASELINE
-                                     and (only is None or e.cond.name in only))]
+                                     and wanted(only, e.robot, e.cond.name))]
   resolve_entries(copies, sections, s)
   made = [c.job for c in copies if c.job is not None and c.cond.representation == BASELINE]
   return group_jobs(unfinished(made, s))

@@ -14,7 +14,7 @@ from envdesign_jax.run.ahead import Ahead
 from envdesign_jax.study import report, stages
 from envdesign_jax.study.jobs import job_curves, locate, make_job, trained_id
 from envdesign_jax.study.resolve import early_actor_stages, read_json, resolve_entries, stage_file
-from envdesign_jax.study.sections import ALL_ROBOTS, Condition, Section, robots_for
+from envdesign_jax.study.sections import ALL_ROBOTS, Condition, Section, robots_for, wanted
 from envdesign_jax.study.train import ProgramsFailed, Settings, stage2_ahead, train_jobs
 
 
@@ -69,19 +69,40 @@ def _report_entries(sections, robots, entries, s: Settings) -> list[Entry]:
 
 def check_conditions(sections, robots, budget: int, names) -> tuple[str, ...] | None:
   """``names`` (condition names to train, or None for all; "_" may stand for a space, as in
-  no_contacts) checked against the conditions of ``sections`` on ``robots``, as their names:
-  a clear error naming any that none of them has."""
+  no_contacts; ROBOT:NAME names a condition on that robot only, so that one device call's
+  PLAN items can each train their own: hopper:pre-trained,halfcheetah:phase) checked against
+  the conditions of ``sections`` on ``robots``, as their names (sections.wanted reads them): a
+  clear error naming any that none of them has."""
   if names is None:
     return None
-  have = list(dict.fromkeys(c.name for sec in sections for r in robots_for(sec, robots)
-                            for c in sec.conditions(r, budget)))
-  spaced = {n.replace(" ", "_"): n for n in have}
-  names = [n if n in have else spaced.get(n, n) for n in names]
-  bad = [n for n in names if n not in have]
-  if bad or not names:
+  have: dict[str, list[str]] = {}
+  for sec in sections:
+    for r in robots_for(sec, robots):
+      mine = have.setdefault(r, [])
+      mine += [c.name for c in sec.conditions(r, budget) if c.name not in mine]
+  every = list(dict.fromkeys(n for mine in have.values() for n in mine))
+
+  def spelled(n, among):
+    return n if n in among else {m.replace(" ", "_"): m for m in among}.get(n)
+
+  out, bad = [], []
+  for n in names:
+    robot, colon, name = n.rpartition(":")
+    if not colon:
+      out.append(spelled(n, every) or n)
+      bad += [] if out[-1] in every else [n]
+    elif robot not in have:
+      raise ValueError(f"condition {n!r}: robot {robot!r} is not in this call; its robots: "
+                       f"{list(have)}")
+    elif spelled(name, have[robot]) is None:
+      raise ValueError(f"unknown condition {name!r} of {robot} (in {n!r}); its conditions "
+                       f"here: {have[robot]}")
+    else:
+      out.append(f"{robot}:{spelled(name, have[robot])}")
+  if bad or not out:
     raise ValueError(f"unknown condition(s) {bad or list(names)} for these sections and "
-                     f"robots; conditions: {have}")
-  return tuple(names)
+                     f"robots; conditions: {every}")
+  return tuple(out)
 
 
 # the draw of the cross-test rows cached before they named theirs: one key for every seed
@@ -245,7 +266,7 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
   entries = _plan(sections, robots, s)
 
   def jobs():
-    return [e.job for e in entries if e.job is not None and (only is None or e.cond.name in only)]
+    return [e.job for e in entries if e.job is not None and wanted(only, e.robot, e.cond.name)]
   taken, again, trained = {}, {}, set()
   ahead = Ahead() if train and s.ahead() else None     # one for both passes: see stage2_ahead
   try:

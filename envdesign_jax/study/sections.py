@@ -180,6 +180,13 @@ def robots_for(sec: Section, robots) -> list[str]:
   return list(robots or sec.robots)
 
 
+def wanted(only, robot: str, name: str) -> bool:
+  """Whether condition ``name`` of ``robot`` trains in a call given ``only``
+  (runner.check_conditions' names; None: every condition): a name alone stands for that
+  condition on every robot, ROBOT:NAME for it on that robot only."""
+  return only is None or name in only or f"{robot}:{name}" in only
+
+
 def parse_items(text: str, known_robots) -> tuple[list[Section], dict[str, list[str]]]:
   """``"robot=section,section robot=section ..."`` (experiments/gpu/study.sh's PLAN) as (the
   sections in the order first named, {section name: its robots}): one call trains every item,

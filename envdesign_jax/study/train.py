@@ -21,7 +21,7 @@ from envdesign_jax.study.jobs import (
     read_folder,
     standin_job,
 )
-from envdesign_jax.study.sections import BASELINE
+from envdesign_jax.study.sections import BASELINE, wanted
 from envdesign_jax.td3 import TD3Config
 
 MIN_MINUTES = 1.0      # a group is not started with less time than this left
@@ -98,7 +98,7 @@ def stage2_ahead(entries, sections, s: Settings, only=None) -> list[list[Job]]:
   given) and has not finished. ``entries``: study.runner's (section, robot, cond, job: None
   for stage 2)."""
   def named(e):
-    return only is None or e.cond.name in only
+    return wanted(only, e.robot, e.cond.name)
   base = baseline_jobs(entries, sections)
   called = {e.job for e in entries if e.job is not None and named(e)}
   out = []

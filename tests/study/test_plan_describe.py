@@ -351,3 +351,30 @@ def test_a_pretrained_program_is_early_unless_the_last_program_trains_its_baseli
   alone = _plan(sec, ["hopper"], s)
   _, second = _as_called(alone, alone, sec, s, None, waiting)
   assert sorted(p.early for p in second) == [False, True]             # pre-trained, phase
+
+
+def test_a_condition_may_be_named_for_one_robot(tmp_path, capsys):
+  """ROBOT:NAME in --conditions trains that condition on that robot only (one device call,
+  each PLAN item its own conditions): Hopper's pre-trained and Walker2D's joint positions, and
+  neither Walker2D's pre-trained nor any phase; a robot that the call does not run, or a
+  condition that robot has not, is refused by name."""
+  from envdesign_jax.study.runner import check_conditions
+  sec = [SECTIONS["representation"]]
+  robots = {"representation": ["hopper", "walker2d"]}
+  assert check_conditions(sec, robots, BUDGET, ("baseline", "hopper:pre-trained",
+                                                "walker2d:joint_positions")) == (
+      "baseline", "hopper:pre-trained", "walker2d:joint positions")
+  with pytest.raises(ValueError, match=r"robot 'ant' is not in this call.*\['hopper', "
+                     r"'walker2d'\]"):
+    check_conditions(sec, robots, BUDGET, ("ant:pre-trained",))
+  with pytest.raises(ValueError, match=r"unknown condition 'phase' of walker2d"):
+    check_conditions(sec, robots, BUDGET, ("walker2d:phase",))
+  assert main(["hopper=representation walker2d=representation", "--seeds", "5", "--budget",
+               str(BUDGET), "--out", str(tmp_path), "--plan", "--conditions",
+               "baseline,hopper:pre-trained,walker2d:joint_positions"]) == 0
+  text = capsys.readouterr().out
+  hopper, walker = text.split("\nhopper:")[1].split("\nwalker2d:")
+  assert "[representation:pre-trained]: its baseline trains first" in hopper
+  assert "joint positions" not in hopper and "phase" not in hopper
+  assert "[representation:joint positions]" in walker
+  assert "pre-trained" not in walker.split("\nin all:")[0]
