@@ -89,8 +89,9 @@ def check_conditions(sections, robots, budget: int, names) -> tuple[str, ...] | 
   for n in names:
     robot, colon, name = n.rpartition(":")
     if not colon:
-      out.append(spelled(n, every) or n)
-      bad += [] if out[-1] in every else [n]
+      got = spelled(n, every)
+      out += [got] if got else []
+      bad += [] if got else [n]
     elif robot not in have:
       raise ValueError(f"condition {n!r}: robot {robot!r} is not in this call; its robots: "
                        f"{list(have)}")
