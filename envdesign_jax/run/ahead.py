@@ -39,9 +39,8 @@ def compile_ahead(env, config, seeds=(0,), env_kwargs=None, eval_kwargs=None, co
 
 class Ahead:
   """One background compile at a time: ``start(name, **kwargs)`` (compile_ahead's arguments)
-  and ``wait(name) -> str | None`` (what happened, in words; None if ``name`` was not
-  started). A failed compile is reported, not raised: the run then compiles (and fails) itself,
-  with its own error."""
+  and ``wait(name)`` (what happened, in words, and the compile's seconds). A failed compile
+  is reported, not raised: the run then compiles (and fails) itself, with its own error."""
 
   def __init__(self):
     self._pool = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="compile-ahead")
@@ -51,7 +50,9 @@ class Ahead:
     if name not in self._jobs:
       self._jobs[name] = self._pool.submit(compile_ahead, **kwargs)
 
-  def wait(self, name: str) -> str | None:
+  def wait(self, name: str) -> tuple[str, float | None] | None:
+    """(what happened, in words; the compile's seconds, None if it failed), or None if
+    ``name`` was not started."""
     if name not in self._jobs:
       return None
     fut = self._jobs.pop(name)
@@ -59,10 +60,10 @@ class Ahead:
     try:
       took = fut.result()
     except Exception as e:  # noqa: BLE001 - reported; the run compiles itself
-      return f"compile ahead failed ({type(e).__name__}: {e}); it compiles now"
+      return f"compile ahead failed ({type(e).__name__}: {e}); it compiles now", None
     held = time.time() - waited
     return (f"compiled ahead in {took:.1f} s, beside the run before it"
-            + (f" (waited {held:.1f} s for it)" if held >= 0.1 else ""))
+            + (f" (waited {held:.1f} s for it)" if held >= 0.1 else "")), took
 
   def close(self) -> None:
     """Drops what has not started; a compile under way finishes on its thread (and is kept)."""

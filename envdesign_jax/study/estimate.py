@@ -19,7 +19,9 @@ a study call on a GPU keeps no replay buffer and starts such a run over).
 only the call's first program and the second pass's first where nothing compiled it early (on
 the actor of a baseline the first pass's last program trained, or a phase program whose baseline
 finished before the call) compile in front of their training; every other compiles while
-the one before it trains, and shows only where it takes longer than that training. Runs of the
+the one before it trains, and shows only where it takes longer than that training (such a
+compile, beside a run, is the largest of the robot's recorded so, timing.json's
+compile_ahead_s since 2026-12-24, else as one in front). Runs of the
 same robot differ by about 20 % in their step (more runs, another card), so this is a guide for
 planning, not a measurement.
 """
@@ -52,6 +54,8 @@ class GpuTimings:
 
   env_us: dict[str, list[float]] = dataclasses.field(default_factory=dict)
   robot_compile_s: dict[tuple[str, bool], list[float]] = dataclasses.field(default_factory=dict)
+  # the compiles made beside a training run (timing.json's compile_ahead_s, study.train)
+  robot_ahead_s: dict[tuple[str, bool], list[float]] = dataclasses.field(default_factory=dict)
   devices: dict[str, set[str]] = dataclasses.field(default_factory=dict)    # per robot
 
   @property
@@ -62,9 +66,12 @@ class GpuTimings:
       out.setdefault(held, []).extend(v)
     return out
 
-  def _compile(self, held: bool, robot: str | None = None) -> float:
+  def _compile(self, held: bool, robot: str | None = None, beside: bool = False) -> float:
     """The largest compile of ``robot``'s programs of this kind, else of any robot's (of this
-    kind, else of the other)."""
+    kind, else of the other); ``beside``: of a compile made beside a training run, the
+    largest such of ``robot``'s of this kind if any was recorded, else as above."""
+    if beside and self.robot_ahead_s.get((robot, held)):
+      return max(self.robot_ahead_s[(robot, held)])
     every = self.compile_s
     return max(self.robot_compile_s.get((robot, held)) or every.get(held)
                or every.get(not held) or [0.0])
@@ -98,7 +105,7 @@ class GpuTimings:
     def ahead(i: int, at: float):
       nonlocal free
       if i not in ready:
-        ready[i] = free = max(at, free) + self._compile(order[i].held, order[i].robot)
+        ready[i] = free = max(at, free) + self._compile(order[i].held, order[i].robot, True)
     for i, p in enumerate(order):
       start = max(clock, ready[i]) if i in ready else clock + self._compile(p.held, p.robot)
       if i + 1 < len(first):
@@ -123,8 +130,9 @@ def _read(path: str) -> dict | None:
 
 
 def _entry(timing: dict, record: dict):
-  """(us per env step, compile s or 0, held, device) of one GPU program's timing, or None for
-  a CPU's, a call that trained nothing, or a record this cannot read."""
+  """(us per env step, compile s or 0, compile ahead s or 0, held, device) of one GPU
+  program's timing, or None for a CPU's, a call that trained nothing, or a record this cannot
+  read."""
   device = timing.get("device")
   if not isinstance(device, str) or device.lower().startswith("cpu"):
     return None
@@ -133,11 +141,12 @@ def _entry(timing: dict, record: dict):
     held = bool((record.get("td3") or {}).get("max_repeat"))
     k = 1 if held else int(record.get("action_repeat") or 1)
     compile_s = float(timing.get("compile_s") or 0.0)
+    ahead_s = float(timing.get("compile_ahead_s") or 0.0)
   except (KeyError, TypeError, ValueError, AttributeError):
     return None
   if not (ran > 0 and us > 0 and k > 0):
     return None
-  return us / k, compile_s, held, device
+  return us / k, compile_s, ahead_s, held, device
 
 
 def gpu_timings(out: str) -> GpuTimings:
@@ -153,9 +162,11 @@ def gpu_timings(out: str) -> GpuTimings:
       got = _entry(timing, record) if timing and record else None
       if got is None:
         continue
-      us, compile_s, held, device = got
+      us, compile_s, ahead_s, held, device = got
       t.env_us.setdefault(robot, []).append(us)
       if compile_s > 0:
         t.robot_compile_s.setdefault((robot, held), []).append(compile_s)
+      if ahead_s > 0:
+        t.robot_ahead_s.setdefault((robot, held), []).append(ahead_s)
       t.devices.setdefault(robot, set()).add(device)
   return t

@@ -3,6 +3,7 @@ group's folder), the groups one after the other within one deadline for the whol
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import time
 import traceback
@@ -149,6 +150,28 @@ def unfinished(jobs, s: Settings) -> list[Job]:
           if not ((f := locate(j, s.out, s.config, s.seeds)) and f.finished)]
 
 
+def _note_compile_ahead(path: str, took: float | None, since: float) -> None:
+  """Adds ``compile_ahead_s`` to the timing.json that train_run has written since ``since`` (its
+  ``compile_s`` is 0 then: the program was compiled already): a compile beside a training run
+  took 1.9-2.0x one on an idle host (H100: Hopper 221 s against 119 s, Walker2D 245 s
+  against 121 s, experiments/gpu/README.md), and study.estimate lays such compiles out by
+  these."""
+  f = os.path.join(path, "timing.json")
+  if (took is None or not took > 0 or jax.process_index() != 0 or not os.path.isfile(f)
+      or os.path.getmtime(f) < since):     # a call that trained nothing keeps the last's
+    return
+  try:
+    with open(f) as fh:
+      timing = json.load(fh)
+    if timing.get("compile_s"):
+      return
+    timing["compile_ahead_s"] = took
+    with open(f, "w") as fh:
+      json.dump(timing, fh, indent=2)
+  except (OSError, ValueError, AttributeError):
+    pass
+
+
 def train_jobs(jobs: list[Job], s: Settings, skip=(), trained: set | None = None,
                ahead: Ahead | None = None, then=()) -> dict:
   """Trains the jobs no finished folder holds, one program per group; returns
@@ -179,9 +202,9 @@ def train_jobs(jobs: list[Job], s: Settings, skip=(), trained: set | None = None
         continue
       log(f"[study] program {i + 1}/{len(groups)}: {j0.robot} {os.path.basename(path)} "
           f"({len(group)} condition(s) x {len(s.seeds)} seed(s))")
-      nexts = []                     # what compiles while this one trains
+      nexts, took = [], None         # what compiles while this one trains; its own compile
       if ahead is not None:
-        note = ahead.wait(_program(group))
+        note, took = ahead.wait(_program(group)) or (None, None)
         if note:
           log(f"[study] program {i + 1}/{len(groups)}: {note}")
         nxt = next((k for k in range(i + 1, len(groups)) if paths[k] not in skip), None)
@@ -192,12 +215,13 @@ def train_jobs(jobs: list[Job], s: Settings, skip=(), trained: set | None = None
       # a checkpoint without the replay buffer cannot resume exactly: such a run starts over
       resume = old is None or old.record.get("checkpoint_buffer", True)
       try:
-        a = _run_args(group, s)
+        a, since = _run_args(group, s), time.time()
         res = train_run(a.pop("env"), a.pop("config"), a.pop("seeds"), path, **a,
                         segment_evals=s.segment_evals, max_minutes=left, checkpoint=True,
                         checkpoint_buffer=s.checkpoint_buffer, resume=bool(resume), log=log,
                         progress_fn=begin)
         status[path] = "finished" if res.finished else "stopped"
+        _note_compile_ahead(path, took, since)
       except TrainingDiverged as e:
         log(f"[study] {path}: {e}")
         status[path] = f"diverged: {e}"

@@ -225,3 +225,35 @@ def test_the_last_program_asks_what_to_compile_beside_it_when_it_begins(tmp_path
   assert events.index(("train", 1)) < events.index(("asked",)) < events.index(("train", 2))
   assert ("compile", 3) in events and events.index(("compile", 3)) < events.index(("train", 3))
   assert [e for e in events if e[0] == "compile"] == [("compile", 2), ("compile", 3)]
+
+
+def test_a_program_compiled_ahead_records_that_compile_in_its_timing(tmp_path, monkeypatch):
+  """The program that compiled beside the one before it gets compile_ahead_s (the seconds
+  Ahead's compile took) in the timing.json its train_run wrote (compile_s 0 there); the first,
+  which compiled itself, gets none, and neither does a timing.json left by an earlier call."""
+  def fake_compile(env, config, seeds, env_kwargs=None, conditions=None, representation=None):
+    return 2.5
+
+  def fake_train(robot, config, seeds, path, env_kwargs=None, **kw):
+    kw.get("progress_fn", lambda *_: None)(0, {})
+    ar = (env_kwargs or {}).get("action_repeat", 1)
+    if ar != 3:                     # AR 3 trains nothing: its old timing.json stays
+      os.makedirs(path, exist_ok=True)
+      with open(os.path.join(path, "timing.json"), "w") as f:
+        json.dump({"compile_s": 0.0 if ar == 2 else 40.0, "periods_this_call": 2}, f)
+    return type("R", (), {"finished": True})()
+  monkeypatch.setattr(run_ahead, "compile_ahead", fake_compile)
+  monkeypatch.setattr(study_train, "train_run", fake_train)
+  cfg = TD3Config(total_steps=600, start_steps=300, eval_every=300)
+  s = Settings(cfg, (0, 1), str(tmp_path), log=None, compile_ahead=True)
+  jobs = [make_job("hopper", Condition(f"AR={k}", {"action_repeat": k}), cfg) for k in (1, 2, 3)]
+  paths = [study_train._folder_for([j], s) for j in jobs]
+  os.makedirs(paths[2])
+  old = {"compile_s": 0.0, "periods_this_call": 2}
+  with open(os.path.join(paths[2], "timing.json"), "w") as f:
+    json.dump(old, f)
+  os.utime(os.path.join(paths[2], "timing.json"), (time.time() - 60, time.time() - 60))
+  study_train.train_jobs(jobs, s)
+  assert _timing(paths[0]) == {"compile_s": 40.0, "periods_this_call": 2}
+  assert _timing(paths[1]) == {"compile_s": 0.0, "periods_this_call": 2, "compile_ahead_s": 2.5}
+  assert _timing(paths[2]) == old

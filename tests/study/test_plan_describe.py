@@ -3,6 +3,7 @@ conditions (study.md), and their state read from run folders written here (confi
 curves.csv, as train_run leaves them without checkpoints). Nothing trains."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 
@@ -181,7 +182,7 @@ def test_plan_items_name_each_robot_s_own_sections(tmp_path, capsys):
 
 
 def _timed(out, robot, name, us, compile_s, device="NVIDIA H100 80GB HBM3", max_repeat=0,
-           action_repeat=1):
+           action_repeat=1, ahead_s=None):
   """A folder of another seed set (so no job of the plan is in it) with a timing.json as
   train_run writes it."""
   d = os.path.join(out, "runs", robot, name)
@@ -193,7 +194,8 @@ def _timed(out, robot, name, us, compile_s, device="NVIDIA H100 80GB HBM3", max_
                "action_repeat": action_repeat}, f)
   with open(os.path.join(d, "timing.json"), "w") as f:
     json.dump({"us_per_training_step": us, "compile_s": compile_s, "periods_this_call": 20,
-               "device": device}, f)
+               "device": device, **({} if ahead_s is None else {"compile_ahead_s": ahead_s})},
+              f)
 
 
 def test_each_program_gets_a_gpu_estimate_from_the_gpu_runs_there(tmp_path):
@@ -378,3 +380,23 @@ def test_a_condition_may_be_named_for_one_robot(tmp_path, capsys):
   assert "joint positions" not in hopper and "phase" not in hopper
   assert "[representation:joint positions]" in walker
   assert "pre-trained" not in walker.split("\nin all:")[0]
+
+
+def test_a_compile_beside_a_run_is_laid_out_by_those_recorded(tmp_path):
+  """timing.json's compile_ahead_s (study.train: a compile made beside a training run, 1.9-2x
+  one in front on an H100) sets how long the programs that compile ahead take: Hopper 2000 us
+  an env step, 90 s in front, 300 s beside: h compiles 0-90, trains 90-290; the next compiles
+  90-390 and trains 390-590 (490 s by the compile in front, as before any was recorded). Ant,
+  with none recorded beside, keeps its own compile in front there."""
+  _timed(tmp_path, "hopper", "a", 2000.0, 90.0)
+  _timed(tmp_path, "hopper", "b", 2000.0, 0.0, ahead_s=300.0)
+  _timed(tmp_path, "ant", "c", 3000.0, 60.0)
+  t = gpu_timings(str(tmp_path))
+  assert t.robot_ahead_s == {("hopper", False): [300.0]}
+  assert t.robot_compile_s == {("hopper", False): [90.0], ("ant", False): [60.0]}
+  h, ant = Program("hopper", BUDGET), Program("ant", BUDGET)
+  assert t.as_called([h, h], []) == pytest.approx(590 / 60)
+  assert dataclasses.replace(t, robot_ahead_s={}).as_called([h, h], []) == pytest.approx(490 / 60)
+  # h 0-90 compile, 90-290 train; Ant compiles 90-150 (its own 60 s), trains 290-590
+  assert t.as_called([h, ant], []) == pytest.approx(590 / 60)
+  assert t.minutes("hopper", BUDGET, False) == pytest.approx(290 / 60)   # one program: in front
