@@ -19,9 +19,9 @@ a study call on a GPU keeps no replay buffer and starts such a run over).
 only the call's first program and the second pass's first where nothing compiled it early (on
 the actor of a baseline the first pass's last program trained, or a phase program whose baseline
 finished before the call) compile in front of their training; every other compiles while
-the one before it trains, and shows only where it takes longer than that training (such a
-compile, beside a run, is the largest of the robot's recorded so, timing.json's
-compile_ahead_s since 2026-12-24, else as one in front). Runs of the
+the one before it trains, and shows only where it takes longer than that training (a compile
+beside a run counts as the largest such compile recorded for the robot and kind, timing.json's
+compile_ahead_s, written since 2026-12-24; without one, as a compile in front). Runs of the
 same robot differ by about 20 % in their step (more runs, another card), so this is a guide for
 planning, not a measurement.
 """
