@@ -105,7 +105,7 @@ class GpuTimings:
     def ahead(i: int, at: float):
       nonlocal free
       if i not in ready:
-        ready[i] = free = max(at, free) + self._compile(order[i].held, order[i].robot, True)
+        ready[i] = free = max(at, free) + self._compile(order[i].held, order[i].robot, beside=True)
     for i, p in enumerate(order):
       start = max(clock, ready[i]) if i in ready else clock + self._compile(p.held, p.robot)
       if i + 1 < len(first):

@@ -88,10 +88,10 @@ def check_conditions(sections, robots, budget: int, names) -> tuple[str, ...] | 
   out, bad = [], []
   for n in names:
     robot, colon, name = n.rpartition(":")
-    if not colon:
-      got = spelled(n, every)
-      out += [got] if got else []
-      bad += [] if got else [n]
+    if not colon and spelled(n, every):
+      out.append(spelled(n, every))
+    elif not colon:
+      bad.append(n)
     elif robot not in have:
       raise ValueError(f"condition {n!r}: robot {robot!r} is not in this call; its robots: "
                        f"{list(have)}")
