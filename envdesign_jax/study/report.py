@@ -186,6 +186,14 @@ def _here() -> str:
   return ", ".join(f"{d.platform}:{d.device_kind}" for d in jax.devices())
 
 
+def _period(info: dict, fallback: str) -> str:
+  p = info.get("period")
+  if p and p.get("period"):
+    return (f"; gait period T = {p['period']:.4f} s (median over joints of "
+            f"{[round(x, 4) for x in p['per_joint']]}, a {p['steps']}-step episode)")
+  return f"; no gait period ({p['reason']}): the phase condition used {fallback}" if p else ""
+
+
 def _readme(sec, status, s, commands, stage_info, t_md, gen_md, prov, gen_notes=()) -> str:
   missing = [r for r in status if r["status"] != "finished"]
   trained = (["- commit that trained the runs: " + ", ".join(prov["commits"]),
@@ -215,15 +223,11 @@ def _readme(sec, status, s, commands, stage_info, t_md, gen_md, prov, gen_notes=
     fallback = (f"T = {s.phase_period_fallback:g} s from --phase-period-fallback"
                 if s.phase_period_fallback else "none (not run)")
     for robot, info in stage_info.items():
-      p = info.get("period")
-      per = ""
-      if p and p.get("period"):
-        per = (f"; gait period T = {p['period']:.4f} s (median over joints of "
-               f"{[round(x, 4) for x in p['per_joint']]}, a {p['steps']}-step episode)")
-      elif p:
-        per = f"; no gait period ({p['reason']}): the phase condition used {fallback}"
       lines.append(f"- {robot}: baseline controller = seed {info['seed']} of "
-                   f"`{info['folder']}` (highest final test return){per}")
+                   f"`{info['folder']}` (highest final test return){_period(info, fallback)}")
+      lines += [f"  - {rec['condition']}: trained from an earlier copy of the baseline, seed "
+                f"{rec['seed']} of `{rec['folder']}`{_period(rec, fallback)}"
+                for rec in info.get("kept", [])]
   lines += ["", "## Table", "", f"Final test return = mean of the last {LAST} evaluations "
             f"(each the mean of {s.config.eval_episodes} deterministic test episodes); area under "
             "the curve = the trapezoid of the test return over env steps / the step span (the "

@@ -19,6 +19,7 @@ from envdesign_jax.study.jobs import (
   job_curves,
   locate,
   make_job,
+  read_folder,
   stage_source,
   trained_id,
 )
@@ -72,15 +73,58 @@ def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: 
         info["period"] = stages.gait_period(ref.job, folder, info["seed"])
       except ValueError as e:       # e.g. a folder unpacked without its checkpoints
         return {"waiting": f"the baseline's policies cannot be read ({_rel(e, s)})"}
-    cache[robot], changed = info, True
+    cache[robot], changed = _keep_earlier(info, cache.get(robot, {})), True
   if changed:
     os.makedirs(os.path.dirname(stage_file(s, sec.name)), exist_ok=True)
     write_json(stage_file(s, sec.name), cache)
   return {**info, "job": ref.job, "run": folder}
 
 
+def _keep_earlier(info: dict, old: dict) -> dict:
+  """``info`` (a new stage record of a robot) with the record it replaces, and those that one
+  kept, under "earlier" (newest first, once each): a stage-2 condition finished from an earlier
+  copy of the baseline (its period, its actor) stays that condition's run (_from_earlier)."""
+  past = [{k: v for k, v in old.items() if k != "earlier"}] if old.get("folder") else []
+  kept = []
+  for rec in past + list(old.get("earlier", [])):
+    same = (rec.get("folder"), rec.get("trained"), rec.get("seed"))
+    if same != (info["folder"], info["trained"], info["seed"]) and rec not in kept:
+      kept.append(rec)
+  return {**info, "earlier": kept} if kept else info
+
+
+def _stage_options(e, period) -> dict:
+  return {k: (float(period) if v == PERIOD else v) for k, v in e.cond.options.items()}
+
+
+def _from_earlier(e, info: dict, s: Settings):
+  """(job, record) of ``e`` made from the first of the baseline's earlier stage records
+  (_keep_earlier) under which it is finished here, or None. A pre-trained condition's record
+  needs its baseline folder here, finished and of the recorded training (trained_id), for the
+  actor's path; a phase condition's needs only the recorded period."""
+  for rec in info.get("earlier", []):
+    period = (rec.get("period") or {}).get("period")
+    if PERIOD in e.cond.options.values() and not period:
+      continue
+    cond = dataclasses.replace(e.cond, options=_stage_options(e, period))
+    if e.cond.representation == BASELINE:
+      run = read_folder(os.path.join(s.out, "runs", e.robot, rec["folder"]))
+      if run is None or not run.finished or not run.holds(info["job"], s.config, s.seeds) \
+              or trained_id(run.path) != rec.get("trained", trained_id(run.path)):
+        continue
+      cond = dataclasses.replace(cond, representation=f"{os.path.abspath(run.path)}:"
+                                                      f"{rec['seed']}@{run.n_total - 1}")
+    job = make_job(e.robot, cond, s.config)
+    done = locate(job, s.out, s.config, s.seeds)
+    if done is not None and done.finished:
+      return job, rec
+  return None
+
+
 def resolve_entries(entries, sections, s: Settings):
-  """Jobs for the stage-2 conditions whose baseline is trained (placeholders filled in)."""
+  """Jobs for the stage-2 conditions whose baseline is trained (placeholders filled in): made
+  from the baseline's present stage record, or from an earlier one (e.source) where the
+  condition finished under that one and not under the present one."""
   by_name = {sec.name: sec for sec in sections}
   for e in entries:
     if e.job is not None:
@@ -91,18 +135,27 @@ def resolve_entries(entries, sections, s: Settings):
     if "waiting" in info:
       e.note = info["waiting"]
       continue
-    opts = dict(e.cond.options)
-    if need_period:
-      period = info["period"]["period"] or s.phase_period_fallback
-      if period is None:
-        e.note = (f"no gait period found in the baseline's episode "
-                  f"({info['period']['reason']}); --phase-period-fallback gives one")
-        continue
-      opts = {k: (float(period) if v == PERIOD else v) for k, v in opts.items()}
-    if e.cond.representation == BASELINE:
-      e.job, e.note, e.shown = _baseline_actor(s, e.robot, info, opts, e.cond)
-    else:
-      e.job = make_job(e.robot, dataclasses.replace(e.cond, options=opts), s.config)
+    _resolve_present(e, info, s, need_period)
+    done = e.job is not None and locate(e.job, s.out, s.config, s.seeds)
+    if not (done and done.finished):
+      earlier = _from_earlier(e, info, s)
+      if earlier is not None:
+        (e.job, e.source), e.note, e.shown = earlier, "", None
+
+
+def _resolve_present(e, info: dict, s: Settings, need_period: bool):
+  opts = dict(e.cond.options)
+  if need_period:
+    period = info["period"]["period"] or s.phase_period_fallback
+    if period is None:
+      e.note = (f"no gait period found in the baseline's episode "
+                f"({info['period']['reason']}); --phase-period-fallback gives one")
+      return
+    opts = _stage_options(e, period)
+  if e.cond.representation == BASELINE:
+    e.job, e.note, e.shown = _baseline_actor(s, e.robot, info, opts, e.cond)
+  else:
+    e.job = make_job(e.robot, dataclasses.replace(e.cond, options=opts), s.config)
 
 
 def _baseline_actor(s: Settings, robot: str, info: dict, opts: dict,

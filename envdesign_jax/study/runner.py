@@ -28,6 +28,7 @@ class Entry:
   job: object = None
   note: str = ""
   shown: object = None    # a job that cannot train here (note says why), its partial runs shown
+  source: dict | None = None   # the earlier stage record a finished stage-2 job was made from
 
 
 def _plan(sections, robots, s: Settings) -> list[Entry]:
@@ -287,6 +288,9 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
     gen, notes = _generalisation(sec, everyone, s) if sec.generalisation else (None, [])
     curves, status = collect(sec.name, everyone, s)
     info = read_json(stage_file(s, sec.name))
+    for e in everyone:          # which earlier stage record a finished stage-2 run came from
+      if e.section == sec.name and e.source is not None and e.robot in info:
+        info[e.robot].setdefault("kept", []).append({**e.source, "condition": e.cond.name})
     # the command is recorded as one that trained the section only where it trained one of the
     # section's programs (a rerun that finds them finished, or has no time to start, did not)
     mine = any(e.job in trained for e in everyone if e.section == sec.name)

@@ -15,14 +15,16 @@ SEEDS = (0, 1)
 def run_folder(root, name, n_evals, record=None, returns=None, conditions=("default",)):
   """A run folder as train_run leaves it, without checkpoints: config.json and curves.csv with
   ``n_evals`` evaluations of each seed (3 = finished at 400 steps, eval every 200) of each of
-  ``conditions`` (labels: "default" or "infinite_bootstrap=1.0"), the test return of
-  evaluation i ``returns(condition, seed, i)`` (1.0 without). Written once, before any read."""
+  ``conditions`` (labels: "default" or one traced factor, "infinite_bootstrap=1.0"), the test
+  return of evaluation i ``returns(condition, seed, i)`` (1.0 without). Written once, before
+  any read."""
   d = os.path.join(root, "runs", "hopper", name)
   os.makedirs(d)
   record = record or {"robot": "hopper", "td3": TINY.to_dict(), "seeds": list(SEEDS),
                       "env_kwargs": {}, "eval_kwargs": {}, "curriculum": {},
                       "representation": None}
-  traced = [{} if c == "default" else {"infinite_bootstrap": 1.0} for c in conditions]
+  traced = [{} if c == "default" else {c.split("=")[0]: float(c.split("=")[1])}
+            for c in conditions]
   with open(os.path.join(d, "config.json"), "w") as f:
     json.dump({**record, "conditions": traced}, f)
   value = returns or (lambda c, seed, i: 1.0)

@@ -222,8 +222,9 @@ def test_a_baseline_trained_again_under_the_same_name_is_read_again(tmp_path):
     resolve_entries(entries, [SECTIONS["representation"]], s)
     return next(e for e in entries if e.cond.name == "pre-trained").job.representation
   assert pre_trained() == f"{base}:0@2"
-  assert json.loads(stage.read_text()) == {"hopper": {
-      "folder": "default-aaaa", "seed": 0, "trained": "2026-12-22T12:00:00+00:00"}}
+  assert json.loads(stage.read_text()) == {"hopper": {     # the record replaced kept
+      "folder": "default-aaaa", "seed": 0, "trained": "2026-12-22T12:00:00+00:00",
+      "earlier": [old]}}
   # the same training: the cache stands (seed 1 kept though seed 0 is better)
   stage.write_text(json.dumps({"hopper": {**old, "trained": "2026-12-22T12:00:00+00:00"}}))
   assert pre_trained() == f"{base}:1@2"
@@ -327,7 +328,8 @@ def test_the_stage_source_stays_the_cached_copy_of_the_baseline(tmp_path):
   assert json.loads(stage.read_text()) == {"hopper": cached}
   stage.write_text(json.dumps({"hopper": {**cached, "trained": "2026-12-20T00:00:00+00:00"}}))
   assert pre_trained() == f"{source}:0@2"
-  assert json.loads(stage.read_text()) == {"hopper": {**cached, "seed": 0}}
+  assert json.loads(stage.read_text()) == {"hopper": {
+      **cached, "seed": 0, "earlier": [{**cached, "trained": "2026-12-20T00:00:00+00:00"}]}}
   shutil.rmtree(source)
   _folder(tmp_path, "default-aaaa", 2)                     # cut off: not finished
   note = _pre_trained_note(tmp_path)
