@@ -71,3 +71,38 @@ def test_collect_check_names_a_run_folder_another_training_replaces(tmp_path, ca
   folder("short", "default-bbbb", "2026-12-21T18:00", 1)
   with pytest.raises(SystemExit, match="runs/hopper/default-bbbb: .* has 2 curve rows"):
     check.main(str(tmp_path / "short"), str(tmp_path / "dest"))
+
+
+def test_seed_study_tops_up_a_work_folder_for_a_second_plan(tmp_path, capsys):
+  """experiments/gpu/seed_study.py: a fresh work folder gets results/'s sections of the plan's
+  seeds and budget and the runs of every robot but those a representation item names; a work
+  folder that holds a study already (study.sh RESTART=1, another PLAN) gets only what it lacks,
+  its own sections and folders kept (2026-12-24: a second PLAN's section covered Ant alone)."""
+  spec = importlib.util.spec_from_file_location(
+      "seed_study", os.path.join(HERE, "..", "experiments", "gpu", "seed_study.py"))
+  seed = importlib.util.module_from_spec(spec)
+  spec.loader.exec_module(seed)
+  src, dest = tmp_path / "results", tmp_path / "work"
+  for sec, seeds in (("isd", [0, 1]), ("survival_bonus", [0, 1]), ("old", [0, 1, 2])):
+    (src / sec).mkdir(parents=True)
+    (src / sec / "findings.json").write_text(f'{{"seeds": {seeds}, "budget": 400}}')
+  for robot, name in (("hopper", "default-aaaa"), ("hopper", "default-bbbb"),
+                      ("ant", "default-cccc")):
+    (src / "runs" / robot / name).mkdir(parents=True)
+    (src / "runs" / robot / name / "curves.csv").write_text("results\n")
+  seed.main(str(src), str(dest), "2", "400", "hopper=representation ant=isd")
+  assert sorted(os.listdir(dest)) == ["isd", "runs", "survival_bonus"]   # "old": 3 seeds
+  assert os.listdir(dest / "runs") == ["ant"]
+  assert "not seeded: runs/hopper/" in capsys.readouterr().out
+  # the first plan trained Hopper's baseline again and rewrote isd/
+  (dest / "runs" / "hopper" / "default-aaaa").mkdir(parents=True)
+  (dest / "runs" / "hopper" / "default-aaaa" / "curves.csv").write_text("device\n")
+  (dest / "isd" / "findings.json").write_text('{"seeds": [0, 1], "budget": 400, "new": 1}')
+  (dest / "survival_bonus" / "findings.json").unlink()
+  (dest / "survival_bonus").rmdir()
+  seed.main(str(src), str(dest), "2", "400", "ant=survival_bonus")
+  assert sorted(os.listdir(dest / "runs" / "hopper")) == ["default-aaaa", "default-bbbb"]
+  assert (dest / "runs" / "hopper" / "default-aaaa" / "curves.csv").read_text() == "device\n"
+  assert '"new": 1' in (dest / "isd" / "findings.json").read_text()
+  assert os.path.isfile(dest / "survival_bonus" / "findings.json")
+  assert "runs/hopper/ (1 folder(s) beside 1 of this work folder)" in capsys.readouterr().out

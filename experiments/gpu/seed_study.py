@@ -7,6 +7,11 @@ trained baseline's policies (representation, or all): the committed runs keep no
 so such a robot starts from nothing and its baseline trains again, as the stage's source. Back
 in results/ beside the committed baseline, that copy stays the stage's source (its
 stages.json entry) and every section reports the copy trained first (study.jobs.locate).
+Into a work folder that holds a study already (study.sh with RESTART=1 and another PLAN), it
+tops up: it copies only the sections and the run folders that DEST lacks (by name; DEST's own,
+newer, are kept), so that the next PLAN's sections cover the robots of results/ again, not only
+the robots the first PLAN seeded (2026-12-24: Ant's survival bonus, trained after a PLAN
+that had left runs/hopper/ out, wrote a section of Ant alone).
 Prints what it left out.
 Standard library only (the device's python3 runs it before any set-up)."""
 import json
@@ -25,7 +30,7 @@ def main(src: str, dest: str, seeds: str, budget: str, plan: str) -> None:
   kept = []
   for name in sorted(os.listdir(src)):
     path = os.path.join(src, name, "findings.json")
-    if not os.path.isfile(path):
+    if not os.path.isfile(path) or os.path.exists(os.path.join(dest, name)):
       continue
     with open(path) as f:
       fj = json.load(f)
@@ -43,8 +48,15 @@ def main(src: str, dest: str, seeds: str, budget: str, plan: str) -> None:
       print(f"not seeded: runs/{robot}/ (its PLAN item names a section whose stage needs the "
             "baseline's checkpoints, which results/ does not keep: it trains again)")
       continue
-    shutil.copytree(os.path.join(runs, robot), os.path.join(dest, "runs", robot))
-    kept.append(f"runs/{robot}/")
+    have = os.path.join(dest, "runs", robot)
+    new = [d for d in sorted(os.listdir(os.path.join(runs, robot)))
+           if not os.path.exists(os.path.join(have, d))]
+    for d in new:
+      shutil.copytree(os.path.join(runs, robot, d), os.path.join(have, d))
+    if new:
+      kept.append(f"runs/{robot}/" if len(new) == len(os.listdir(have)) else
+                  f"runs/{robot}/ ({len(new)} folder(s) beside {len(os.listdir(have)) - len(new)}"
+                  " of this work folder)")
   print(f"seeded {dest} from {src}: {' '.join(kept) or 'nothing'}")
 
 

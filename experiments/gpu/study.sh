@@ -37,8 +37,9 @@ if [ ! -f $W/study.started ]; then
   # Sections of other SEEDS or BUDGET are left out, and so are the runs of a robot whose PLAN
   # item names representation (its stages need the baseline's checkpoints): seed_study.py.
   # SEED_FROM= (empty) starts from nothing.
+  # A RESTART=1 call tops the work folder up for its PLAN (what it lacks, by name).
   SEED_FROM=${SEED_FROM-results}
-  if [ -n "$SEED_FROM" ] && [ -d "$SEED_FROM/runs" ] && [ -z "$(ls -A $S)" ]; then
+  if [ -n "$SEED_FROM" ] && [ -d "$SEED_FROM/runs" ]; then
     python3 experiments/gpu/seed_study.py "$SEED_FROM" $S "$SEEDS" "$BUDGET" "$PLAN" \
       >> $W/logs/study_launch.log 2>&1 \
       || echo "seeding from $SEED_FROM failed" >> $W/logs/study_launch.log
