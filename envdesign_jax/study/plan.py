@@ -7,8 +7,10 @@ that are missing under ``--out`` (not started, or cut off and how far they got),
 already finished there, and the stage-2 programs that wait on a trained baseline (the phase
 condition's gait period, the pre-trained representation's actor): the same grouping that
 training uses, with those placeholders standing in, so nothing is rolled out or read but the
-run folders' config.json and curves.csv. Each program to train gets an estimate of its minutes
-on a GPU from the GPU runs under ``--out`` (study.estimate), to size a device call by.
+run folders' config.json and curves.csv and the sections' stages.json (a stage-2 condition
+finished under a cached stage record is listed finished: resolve.peek_finished). Each program
+to train gets an estimate of its minutes on a GPU from the GPU runs under ``--out``
+(study.estimate), to size a device call by.
 """
 from __future__ import annotations
 
@@ -17,7 +19,7 @@ import os
 
 from envdesign_jax.study.estimate import GpuTimings, Program, gpu_timings
 from envdesign_jax.study.jobs import Job, group_jobs, locate, read_folder, stage_source, standin_job
-from envdesign_jax.study.resolve import read_json, stage_file
+from envdesign_jax.study.resolve import peek_finished, read_json, stage_file
 from envdesign_jax.study.runner import _plan, check_conditions
 from envdesign_jax.study.sections import BASELINE, wanted
 from envdesign_jax.study.train import (
@@ -154,7 +156,7 @@ def describe(sections, robots, s: Settings, only=None, timings_from: str | None 
   ``timings_from`` (default ``s.out``): a folder seeded without a robot's runs (seed_study.py)
   can be estimated from the folder it was seeded from."""
   only = check_conditions(sections, robots, s.config.total_steps, only)
-  planned = _plan(sections, robots, s)
+  planned = peek_finished(_plan(sections, robots, s), sections, s)
   entries = [e for e in planned if wanted(only, e.robot, e.cond.name)]
   n_seeds = len(s.seeds)
   lines = [f"plan: {', '.join(sec.name for sec in sections)}; {n_seeds} seed(s) x "
@@ -197,10 +199,11 @@ def describe(sections, robots, s: Settings, only=None, timings_from: str | None 
     for folder, jobs in by_folder.items():
       lines.append(f"  finished in {folder}: [{_names(jobs, name_of)}]")
   lines.append(f"in all: {todo_programs} program(s) to train ({todo_runs} runs), at most "
-               f"{waiting_programs} more after their baseline (a stage-2 run that is finished or "
-               "cut off is not looked for here: its job is known only once the baseline's "
-               "period or actor is read); each program costs about the same whatever its runs "
-               "on a GPU (experiments/gpu/README.md)")
+               f"{waiting_programs} more after their baseline (a stage-2 run is found "
+               "finished here only under its section's stages.json; a cut-off one is not looked "
+               "for: its job is known once the baseline's period or actor is read); each "
+               "program costs about the same whatever its runs on a GPU "
+               "(experiments/gpu/README.md)")
   called = est.timings.as_called(*_as_called(planned, entries, sections, s, only, waiting))
   if (last := est.line(timings_from or s.out, called)) is not None:
     lines.append(last)

@@ -103,6 +103,8 @@ def _from_earlier(e, info: dict, s: Settings):
   needs its baseline folder here, finished and of the recorded training (trained_id), for the
   actor's path; a phase condition's needs only the recorded period."""
   for rec in info.get("earlier", []):
+    if "folder" not in rec or "seed" not in rec:
+      continue
     period = (rec.get("period") or {}).get("period")
     if PERIOD in e.cond.options.values() and not period:
       continue
@@ -141,6 +143,47 @@ def resolve_entries(entries, sections, s: Settings):
       earlier = _from_earlier(e, info, s)
       if earlier is not None:
         (e.job, e.source), e.note, e.shown = earlier, "", None
+
+
+def peek_finished(entries, sections, s: Settings) -> list:
+  """``entries`` with each stage-2 entry that is finished under its baseline's cached stage
+  record (<section>/stages.json: the present one, else an earlier one) replaced by a copy that
+  holds its job, for --plan (study.plan): nothing is rolled out, read from a checkpoint or
+  written. A present record that no longer names the finished baseline's folder and training
+  is taken for an earlier one, as the call would keep it (_keep_earlier) once it has read the
+  baseline again; one that lacks a period the condition needs is passed over."""
+  by_name = {sec.name: sec for sec in sections}
+  out = []
+  for e in entries:
+    job = None
+    if e.job is None:
+      sec = by_name[e.section]
+      ref = next(r for r in entries if r.section == sec.name and r.robot == e.robot
+                 and r.cond.name == sec.reference)
+      job = _peek(e, ref.job, read_json(stage_file(s, sec.name)).get(e.robot, {}), s)
+    out.append(e if job is None else dataclasses.replace(e, job=job))
+  return out
+
+
+def _peek(e, ref_job: Job, info: dict, s: Settings) -> Job | None:
+  folder = stage_source(ref_job, s.out, s.config, s.seeds, info)
+  if folder is None or not folder.finished:
+    return None
+  need_period = PERIOD in e.cond.options.values()
+  past = list(info.get("earlier", []))
+  info = {**info, "job": ref_job, "run": folder}
+  if "folder" in info and (info["folder"] != os.path.basename(folder.path)
+                           or info.get("trained") != trained_id(folder.path)):
+    # stale: the call reads the baseline again and keeps this record as an earlier one
+    past.insert(0, {k: v for k, v in info.items() if k not in ("earlier", "job", "run")})
+  elif "folder" in info and (not need_period or "period" in info):
+    c = dataclasses.replace(e)
+    _resolve_present(c, info, s, need_period)
+    done = c.job is not None and locate(c.job, s.out, s.config, s.seeds)
+    if done and done.finished:
+      return c.job
+  earlier = _from_earlier(e, {**info, "earlier": past}, s)
+  return earlier[0] if earlier else None
 
 
 def _resolve_present(e, info: dict, s: Settings, need_period: bool):

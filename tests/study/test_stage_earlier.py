@@ -12,6 +12,7 @@ import os
 
 from envdesign_jax.study import SECTIONS
 from envdesign_jax.study.jobs import folder_name, make_job
+from envdesign_jax.study.plan import describe
 from envdesign_jax.study.resolve import _keep_earlier, resolve_entries
 from envdesign_jax.study.runner import _plan, run_sections
 from tests.helpers.study_folders import SEEDS, TINY
@@ -128,3 +129,36 @@ def test_the_readme_names_the_copy_a_condition_was_trained_from(tmp_path):
   # stages.json is not rewritten with what the report adds
   with open(tmp_path / "representation" / "stages.json") as f:
     assert "kept" not in json.load(f)["hopper"]
+
+
+def test_the_plan_lists_a_stage_2_run_finished_under_a_cached_record_as_finished(tmp_path):
+  _folder(tmp_path, "default-aaaa", 3)
+  old = {"folder": "default-bbbb", "seed": 1, "trained": "x", "period": _period(0.61)}
+  _stages(tmp_path, {"folder": "default-aaaa", "seed": 0, "trained": "",
+                     "period": _period(1.12), "earlier": [old]})
+  s = _settings(tmp_path)
+
+  def plan():
+    text = describe([REP], ["hopper"], s)
+    return next(ln for ln in text.splitlines() if ln.startswith("hopper:")), text
+  head, text = plan()
+  assert head.endswith("1 program(s) to train, 2 more after the baseline, 1 condition(s) "
+                       "finished")                    # the baseline; no contacts to train
+  phase = _finished_run(tmp_path, CONDS["phase"], phase_period=0.61)   # the earlier period
+  head, text = plan()
+  assert head.endswith("1 more after the baseline, 2 condition(s) finished")
+  assert f"  finished in {os.path.basename(phase)}: [representation:phase]" in text
+  # a present record that no longer names the baseline's training counts as an earlier one
+  # (its period's phase run is finished), as the call would keep it; nothing is written
+  _stages(tmp_path, {"folder": "default-aaaa", "seed": 0, "trained": "gone",
+                     "period": _period(0.61)})
+  before = (tmp_path / "representation" / "stages.json").read_text()
+  head, _ = plan()
+  assert head.endswith("1 more after the baseline, 2 condition(s) finished")
+  assert (tmp_path / "representation" / "stages.json").read_text() == before
+  # a present record without the period (the call would roll the baseline out for it): the
+  # earlier record's finished phase run counts still; without that run, the phase waits
+  _stages(tmp_path, {"folder": "default-aaaa", "seed": 0, "trained": "", "earlier": [old]})
+  assert plan()[0].endswith("1 more after the baseline, 2 condition(s) finished")
+  _stages(tmp_path, {"folder": "default-aaaa", "seed": 0, "trained": ""})
+  assert plan()[0].endswith("2 more after the baseline, 1 condition(s) finished")
