@@ -106,3 +106,8 @@ def test_seed_study_tops_up_a_work_folder_for_a_second_plan(tmp_path, capsys):
   assert '"new": 1' in (dest / "isd" / "findings.json").read_text()
   assert os.path.isfile(dest / "survival_bonus" / "findings.json")
   assert "runs/hopper/ (1 folder(s) beside 1 of this work folder)" in capsys.readouterr().out
+  # Ant, seeded by the first plan, named for representation now: its seeded folders keep no
+  # checkpoints, which the stages would need
+  seed.main(str(src), str(dest), "2", "400", "ant=representation")
+  out = capsys.readouterr().out
+  assert "not seeded: runs/ant/" in out and "WARNING: runs/ant/ of this work folder" in out

@@ -21,9 +21,14 @@ the actor of a baseline the first pass's last program trained, or a phase progra
 finished before the call) compile in front of their training; every other compiles while
 the one before it trains, and shows only where it takes longer than that training (a compile
 beside a run counts as the largest such compile recorded for the robot and kind, timing.json's
-compile_ahead_s, written since 2026-12-24; without one, as a compile in front). Runs of the
-same robot differ by about 20 % in their step (more runs, another card), so this is a guide for
-planning, not a measurement.
+compile_ahead_s, written since 2026-12-24; without one, as a compile in front). Two stage-2
+kinds of program step slower (KINDS): on a pre-trained representation (the frozen actor's
+layers run in every forward pass) 11-19 % over its robot's others on an H100 (2026-12-24: Ant
+2577 us, Hopper 2203, Walker2D 2639), and with the phase inputs (fed to every layer) Hopper's
+2186 us; so such a program's step is the median of its robot's programs of its kind, else its
+robot's other median times the median ratio of the robots that have both, and the other
+programs' median leaves those kinds out. Runs of the same robot differ by about 20 % in their
+step (more runs, another card), so this is a guide for planning, not a measurement.
 """
 from __future__ import annotations
 
@@ -45,14 +50,16 @@ class Program:
   env_steps: int
   held: bool = False
   early: bool = False
+  kind: str | None = None       # one of KINDS, or None
 
 
 @dataclasses.dataclass
 class GpuTimings:
-  """Per robot the us per env step of each GPU program; per (robot, kind: held True) the
-  compiles."""
+  """Per robot the us per env step of each GPU program (``kind_us``: per kind of KINDS those
+  of that kind, ``env_us``: the others); per (robot, held) the compiles."""
 
   env_us: dict[str, list[float]] = dataclasses.field(default_factory=dict)
+  kind_us: dict[str, dict[str, list[float]]] = dataclasses.field(default_factory=dict)
   robot_compile_s: dict[tuple[str, bool], list[float]] = dataclasses.field(default_factory=dict)
   # the compiles made beside a training run (timing.json's compile_ahead_s, study.train)
   robot_ahead_s: dict[tuple[str, bool], list[float]] = dataclasses.field(default_factory=dict)
@@ -76,15 +83,32 @@ class GpuTimings:
     return max(self.robot_compile_s.get((robot, held)) or every.get(held)
                or every.get(not held) or [0.0])
 
-  def _train(self, robot: str, env_steps: int) -> float:
-    return env_steps * statistics.median(self.env_us[robot]) * 1e-6
+  def timed(self, robot: str) -> bool:
+    return bool(self.env_us.get(robot)
+                or any(mine.get(robot) for mine in self.kind_us.values()))
 
-  def minutes(self, robot: str, env_steps: int, held: bool) -> float | None:
+  def step_us(self, robot: str, kind: str | None = None) -> float:
+    """``robot``'s us per env step of a program of ``kind`` (module docstring)."""
+    med = statistics.median
+    if kind is not None and self.kind_us.get(kind, {}).get(robot):
+      return med(self.kind_us[kind][robot])
+    if self.env_us.get(robot):
+      mine = self.kind_us.get(kind, {}) if kind is not None else {}
+      ratios = [med(v) / med(self.env_us[r]) for r, v in mine.items()
+                if v and self.env_us.get(r)]
+      return med(self.env_us[robot]) * (med(ratios) if ratios else 1.0)
+    return med([x for v in self.kind_us.values() for x in v.get(robot, [])])
+
+  def _train(self, robot: str, env_steps: int, kind: str | None = None) -> float:
+    return env_steps * self.step_us(robot, kind) * 1e-6
+
+  def minutes(self, robot: str, env_steps: int, held: bool,
+              kind: str | None = None) -> float | None:
     """The estimate of one program (module docstring), or None without a GPU timing of
     ``robot``."""
-    if not self.env_us.get(robot):
+    if not self.timed(robot):
       return None
-    return (self._compile(held, robot) + self._train(robot, env_steps)) / 60.0
+    return (self._compile(held, robot) + self._train(robot, env_steps, kind)) / 60.0
 
   def as_called(self, first: list[Program], second: list[Program]) -> float | None:
     """Minutes for one study call to train ``first`` (its first pass) and then ``second``
@@ -97,7 +121,7 @@ class GpuTimings:
     actor of a baseline that program trained) compiles before it trains. None without a GPU
     timing of every robot."""
     order = [*first, *second]
-    if not order or any(not self.env_us.get(p.robot) for p in order):
+    if not order or any(not self.timed(p.robot) for p in order):
       return None
     ready: dict[int, float] = {}          # program (index) -> when its compile is done
     free = clock = 0.0                    # when the background thread is free; the call's time
@@ -116,8 +140,19 @@ class GpuTimings:
             ahead(len(first) + k, start)
       elif i + 1 < len(order):
         ahead(i + 1, start)
-      clock = start + self._train(p.robot, p.env_steps)
+      clock = start + self._train(p.robot, p.env_steps, p.kind)
     return clock / 60.0
+
+
+KINDS = ("pre-trained", "phase")
+
+
+def kind_of(static_env, representation) -> str | None:
+  """The kind (KINDS) of a program of these static env options ({name: value} or its items)
+  and representation, or None."""
+  if representation is not None:
+    return "pre-trained"
+  return "phase" if dict(static_env).get("phase") else None
 
 
 def _read(path: str) -> dict | None:
@@ -130,9 +165,9 @@ def _read(path: str) -> dict | None:
 
 
 def _entry(timing: dict, record: dict):
-  """(us per env step, compile s or 0, compile ahead s or 0, held, device) of one GPU
-  program's timing, or None for a CPU's, a call that trained nothing, or a record this cannot
-  read."""
+  """(us per env step, compile s or 0, compile ahead s or 0, held, kind (KINDS) or None,
+  device) of one GPU program's timing, or None for a CPU's, a call that trained nothing, or a
+  record this cannot read."""
   device = timing.get("device")
   if not isinstance(device, str) or device.lower().startswith("cpu"):
     return None
@@ -146,7 +181,8 @@ def _entry(timing: dict, record: dict):
     return None
   if not (ran > 0 and us > 0 and k > 0):
     return None
-  return us / k, compile_s, ahead_s, held, device
+  kind = kind_of(record.get("env_kwargs") or {}, record.get("representation"))
+  return us / k, compile_s, ahead_s, held, kind, device
 
 
 def gpu_timings(out: str) -> GpuTimings:
@@ -162,8 +198,9 @@ def gpu_timings(out: str) -> GpuTimings:
       got = _entry(timing, record) if timing and record else None
       if got is None:
         continue
-      us, compile_s, ahead_s, held, device = got
-      t.env_us.setdefault(robot, []).append(us)
+      us, compile_s, ahead_s, held, kind, device = got
+      (t.env_us if kind is None else t.kind_us.setdefault(kind, {})).setdefault(
+          robot, []).append(us)
       if compile_s > 0:
         t.robot_compile_s.setdefault((robot, held), []).append(compile_s)
       if ahead_s > 0:

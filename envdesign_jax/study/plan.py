@@ -17,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 import os
 
-from envdesign_jax.study.estimate import GpuTimings, Program, gpu_timings
+from envdesign_jax.study.estimate import GpuTimings, Program, gpu_timings, kind_of
 from envdesign_jax.study.jobs import Job, group_jobs, locate, read_folder, stage_source, standin_job
 from envdesign_jax.study.resolve import peek_finished, read_json, stage_file
 from envdesign_jax.study.runner import _plan, check_conditions
@@ -96,7 +96,8 @@ class _Estimates:
   def of(self, group, s: Settings) -> str:
     """"; about M min on a GPU" for ``group``'s program (counted in the sum), or ""."""
     robot, cfg = group[0].robot, group[0].config(s.config)
-    m = self.timings.minutes(robot, cfg.total_steps, bool(cfg.max_repeat))
+    m = self.timings.minutes(robot, cfg.total_steps, bool(cfg.max_repeat),
+                             kind_of(group[0].static_env, group[0].representation))
     if m is None:
       self.untimed.add(robot)
       return ""
@@ -134,7 +135,8 @@ def _as_called(planned, entries, sections, s: Settings, only, waiting) -> list[l
   ``early`` ones marked (train.stage2_ahead, resolve.early_actor_stages)."""
   def program(group, early=False):
     cfg = group[0].config(s.config)
-    return Program(group[0].robot, cfg.total_steps, bool(cfg.max_repeat), early)
+    return Program(group[0].robot, cfg.total_steps, bool(cfg.max_repeat), early,
+                   kind_of(group[0].static_env, group[0].representation))
   todo = group_jobs(unfinished([e.job for e in entries if e.job is not None], s))
   early = {_program(g) for g in stage2_ahead(planned, sections, s, only)}
   # a stage on the baseline's actor compiles beside the first pass's last program when its

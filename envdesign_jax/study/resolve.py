@@ -85,12 +85,13 @@ def _keep_earlier(info: dict, old: dict) -> dict:
   kept, under "earlier" (newest first, once each): a stage-2 condition finished from an earlier
   copy of the baseline (its period, its actor) stays that condition's run (_from_earlier)."""
   past = [{k: v for k, v in old.items() if k != "earlier"}] if old.get("folder") else []
-  kept = []
+  kept: dict = {}                 # (folder, training, seed) -> its record, one with a period
   for rec in past + list(old.get("earlier", [])):
     same = (rec.get("folder"), rec.get("trained"), rec.get("seed"))
-    if same != (info["folder"], info["trained"], info["seed"]) and rec not in kept:
-      kept.append(rec)
-  return {**info, "earlier": kept} if kept else info
+    if same != (info["folder"], info["trained"], info["seed"]) and (
+            same not in kept or ("period" in rec and "period" not in kept[same])):
+      kept[same] = rec
+  return {**info, "earlier": list(kept.values())} if kept else info
 
 
 def _stage_options(e, period) -> dict:
@@ -101,18 +102,19 @@ def _from_earlier(e, info: dict, s: Settings):
   """(job, record) of ``e`` made from the first of the baseline's earlier stage records
   (_keep_earlier) under which it is finished here, or None. A pre-trained condition's record
   needs its baseline folder here, finished and of the recorded training (trained_id), for the
-  actor's path; a phase condition's needs only the recorded period."""
+  actor's path; a phase condition's needs only the recorded period (or, where none was found,
+  --phase-period-fallback, as the present record's would)."""
   for rec in info.get("earlier", []):
     if "folder" not in rec or "seed" not in rec:
       continue
-    period = (rec.get("period") or {}).get("period")
+    period = (rec.get("period") or {}).get("period") or s.phase_period_fallback
     if PERIOD in e.cond.options.values() and not period:
       continue
     cond = dataclasses.replace(e.cond, options=_stage_options(e, period))
     if e.cond.representation == BASELINE:
       run = read_folder(os.path.join(s.out, "runs", e.robot, rec["folder"]))
       if run is None or not run.finished or not run.holds(info["job"], s.config, s.seeds) \
-              or trained_id(run.path) != rec.get("trained", trained_id(run.path)):
+              or "trained" not in rec or trained_id(run.path) != rec["trained"]:
         continue
       cond = dataclasses.replace(cond, representation=f"{os.path.abspath(run.path)}:"
                                                       f"{rec['seed']}@{run.n_total - 1}")
@@ -135,7 +137,15 @@ def resolve_entries(entries, sections, s: Settings):
     need_period = PERIOD in e.cond.options.values()
     info = _baseline_info(sec, e.robot, entries, s, need_period)
     if "waiting" in info:
-      e.note = info["waiting"]
+      # the baseline not read again (no checkpoints for its period, every seed diverged): a
+      # run finished under the cached records stands, as --plan finds it (_peek)
+      ref = next(r for r in entries if r.section == sec.name and r.robot == e.robot
+                 and r.cond.name == sec.reference)
+      found = _peek(e, ref.job, read_json(stage_file(s, sec.name)).get(e.robot, {}), s)
+      if found is None:
+        e.note = info["waiting"]
+      else:
+        (e.job, e.source), e.note = found, ""
       continue
     _resolve_present(e, info, s, need_period)
     done = e.job is not None and locate(e.job, s.out, s.config, s.seeds)
@@ -160,12 +170,16 @@ def peek_finished(entries, sections, s: Settings) -> list:
       sec = by_name[e.section]
       ref = next(r for r in entries if r.section == sec.name and r.robot == e.robot
                  and r.cond.name == sec.reference)
-      job = _peek(e, ref.job, read_json(stage_file(s, sec.name)).get(e.robot, {}), s)
+      found = _peek(e, ref.job, read_json(stage_file(s, sec.name)).get(e.robot, {}), s)
+      job = found[0] if found else None
     out.append(e if job is None else dataclasses.replace(e, job=job))
   return out
 
 
-def _peek(e, ref_job: Job, info: dict, s: Settings) -> Job | None:
+def _peek(e, ref_job: Job, info: dict, s: Settings):
+  """(job, the earlier record it came from or None) of ``e`` where it is finished under the
+  cached stage records ``info`` (peek_finished), else None; reads no checkpoint, writes
+  nothing."""
   folder = stage_source(ref_job, s.out, s.config, s.seeds, info)
   if folder is None or not folder.finished:
     return None
@@ -181,9 +195,8 @@ def _peek(e, ref_job: Job, info: dict, s: Settings) -> Job | None:
     _resolve_present(c, info, s, need_period)
     done = c.job is not None and locate(c.job, s.out, s.config, s.seeds)
     if done and done.finished:
-      return c.job
-  earlier = _from_earlier(e, {**info, "earlier": past}, s)
-  return earlier[0] if earlier else None
+      return c.job, None
+  return _from_earlier(e, {**info, "earlier": past}, s)
 
 
 def _resolve_present(e, info: dict, s: Settings, need_period: bool):

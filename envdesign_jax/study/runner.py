@@ -14,7 +14,14 @@ from envdesign_jax.run.ahead import Ahead
 from envdesign_jax.study import report, stages
 from envdesign_jax.study.jobs import job_curves, locate, make_job, trained_id
 from envdesign_jax.study.resolve import early_actor_stages, read_json, resolve_entries, stage_file
-from envdesign_jax.study.sections import ALL_ROBOTS, Condition, Section, robots_for, wanted
+from envdesign_jax.study.sections import (
+  ALL_ROBOTS,
+  PERIOD,
+  Condition,
+  Section,
+  robots_for,
+  wanted,
+)
 from envdesign_jax.study.train import ProgramsFailed, Settings, stage2_ahead, train_jobs
 
 
@@ -290,7 +297,10 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
     info = read_json(stage_file(s, sec.name))
     for e in everyone:          # which earlier stage record a finished stage-2 run came from
       if e.section == sec.name and e.source is not None and e.robot in info:
-        info[e.robot].setdefault("kept", []).append({**e.source, "condition": e.cond.name})
+        rec = {**e.source, "condition": e.cond.name}
+        if PERIOD not in e.cond.options.values():
+          rec.pop("period", None)           # a period is named only where the condition used one
+        info[e.robot].setdefault("kept", []).append(rec)
     # the command is recorded as one that trained the section only where it trained one of the
     # section's programs (a rerun that finds them finished, or has no time to start, did not)
     mine = any(e.job in trained for e in everyone if e.section == sec.name)

@@ -47,6 +47,12 @@ def main(src: str, dest: str, seeds: str, budget: str, plan: str) -> None:
     if robot in fresh:
       print(f"not seeded: runs/{robot}/ (its PLAN item names a section whose stage needs the "
             "baseline's checkpoints, which results/ does not keep: it trains again)")
+      have = os.path.join(dest, "runs", robot)
+      if os.path.isdir(have) and any(not os.path.isdir(os.path.join(have, d, "checkpoints"))
+                                     for d in os.listdir(have)):
+        print(f"WARNING: runs/{robot}/ of this work folder holds folders seeded by an earlier "
+              "PLAN, without checkpoints: a baseline among them counts as finished and the "
+              "stages on its policies cannot train here (a fresh machine, or remove them)")
       continue
     have = os.path.join(dest, "runs", robot)
     new = [d for d in sorted(os.listdir(os.path.join(runs, robot)))

@@ -64,6 +64,9 @@ def test_a_replaced_record_is_kept_newest_first_and_once():
   again = {**a, "trained": "t4"}
   assert _keep_earlier(again, {**b, "earlier": [a]}) == {**again, "earlier": [b, a]}
   assert _keep_earlier(b, {**b, "earlier": [a, b]}) == {**b, "earlier": [a]}
+  # one record of a training and seed, the one that has the period
+  p = {**a, "period": _period(0.61)}
+  assert _keep_earlier(c, {**a, "earlier": [p, b]}) == {**c, "earlier": [p, b]}
 
 
 def test_a_phase_run_of_an_earlier_period_is_the_condition_s_until_the_present_one_is(tmp_path):
@@ -156,9 +159,16 @@ def test_the_plan_lists_a_stage_2_run_finished_under_a_cached_record_as_finished
   head, _ = plan()
   assert head.endswith("1 more after the baseline, 2 condition(s) finished")
   assert (tmp_path / "representation" / "stages.json").read_text() == before
+  # and the call agrees: the baseline cannot be read again here (no checkpoints for its
+  # period), so it keeps the cached record's finished run
+  e = _resolved(tmp_path)["phase"]
+  assert dict(e.job.traced)["phase_period"] == 0.61 and e.note == ""
+  assert "cannot be read" in _resolved(tmp_path)["pre-trained"].note
   # a present record without the period (the call would roll the baseline out for it): the
   # earlier record's finished phase run counts still; without that run, the phase waits
   _stages(tmp_path, {"folder": "default-aaaa", "seed": 0, "trained": "", "earlier": [old]})
   assert plan()[0].endswith("1 more after the baseline, 2 condition(s) finished")
+  e = _resolved(tmp_path)["phase"]
+  assert dict(e.job.traced)["phase_period"] == 0.61 and e.source == old
   _stages(tmp_path, {"folder": "default-aaaa", "seed": 0, "trained": ""})
   assert plan()[0].endswith("2 more after the baseline, 1 condition(s) finished")
