@@ -38,14 +38,19 @@ def read_json(path: str) -> dict:
     return json.load(f)
 
 
+def _reference(entries, sec: Section, robot: str):
+  """The entry of ``sec``'s reference condition (its baseline) on ``robot``."""
+  return next(e for e in entries if e.section == sec.name and e.robot == robot
+              and e.cond.name == sec.reference)
+
+
 def _baseline_info(sec: Section, robot: str, entries, s: Settings, need_period: bool) -> dict:
   """{"folder", "seed", "period"...} of the section's trained baseline on ``robot`` (cached in
   <section>/stages.json) with its "job" and "run" folder (not cached), or {"waiting": why}
   while the baseline is not finished. The run is jobs.stage_source's: the cached folder while
   it holds the baseline finished (a copy trained again for its checkpoints, beside the one
   the sections report), else the located one."""
-  ref = next(e for e in entries if e.section == sec.name and e.robot == robot
-             and e.cond.name == sec.reference)
+  ref = _reference(entries, sec, robot)
   cache = read_json(stage_file(s, sec.name))
   info = cache.get(robot, {})
   folder = stage_source(ref.job, s.out, s.config, s.seeds, info)
@@ -139,9 +144,8 @@ def resolve_entries(entries, sections, s: Settings):
     if "waiting" in info:
       # the baseline not read again (no checkpoints for its period, every seed diverged): a
       # run finished under the cached records stands, as --plan finds it (_peek)
-      ref = next(r for r in entries if r.section == sec.name and r.robot == e.robot
-                 and r.cond.name == sec.reference)
-      found = _peek(e, ref.job, read_json(stage_file(s, sec.name)).get(e.robot, {}), s)
+      found = _peek(e, _reference(entries, sec, e.robot).job,
+                    read_json(stage_file(s, sec.name)).get(e.robot, {}), s)
       if found is None:
         e.note = info["waiting"]
       else:
@@ -158,8 +162,8 @@ def resolve_entries(entries, sections, s: Settings):
 def peek_finished(entries, sections, s: Settings) -> list:
   """``entries`` with each stage-2 entry that is finished under its baseline's cached stage
   record (<section>/stages.json: the present one, else an earlier one) replaced by a copy that
-  holds its job, for --plan (study.plan): nothing is rolled out, read from a checkpoint or
-  written. A present record that no longer names the finished baseline's folder and training
+  holds its job, for --plan (study.plan): nothing is rolled out, restored from a checkpoint
+  or written. A present record that no longer names the finished baseline's folder and training
   is taken for an earlier one, as the call would keep it (_keep_earlier) once it has read the
   baseline again; one that lacks a period the condition needs is passed over."""
   by_name = {sec.name: sec for sec in sections}
@@ -168,9 +172,8 @@ def peek_finished(entries, sections, s: Settings) -> list:
     job = None
     if e.job is None:
       sec = by_name[e.section]
-      ref = next(r for r in entries if r.section == sec.name and r.robot == e.robot
-                 and r.cond.name == sec.reference)
-      found = _peek(e, ref.job, read_json(stage_file(s, sec.name)).get(e.robot, {}), s)
+      found = _peek(e, _reference(entries, sec, e.robot).job,
+                    read_json(stage_file(s, sec.name)).get(e.robot, {}), s)
       job = found[0] if found else None
     out.append(e if job is None else dataclasses.replace(e, job=job))
   return out
@@ -178,7 +181,7 @@ def peek_finished(entries, sections, s: Settings) -> list:
 
 def _peek(e, ref_job: Job, info: dict, s: Settings):
   """(job, the earlier record it came from or None) of ``e`` where it is finished under the
-  cached stage records ``info`` (peek_finished), else None; reads no checkpoint, writes
+  cached stage records ``info`` (peek_finished), else None; restores no checkpoint, writes
   nothing."""
   folder = stage_source(ref_job, s.out, s.config, s.seeds, info)
   if folder is None or not folder.finished:
