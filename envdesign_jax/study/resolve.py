@@ -189,11 +189,20 @@ def _peek(e, ref_job: Job, info: dict, s: Settings):
   need_period = PERIOD in e.cond.options.values()
   past = list(info.get("earlier", []))
   info = {**info, "job": ref_job, "run": folder}
-  if "folder" in info and (info["folder"] != os.path.basename(folder.path)
-                           or info.get("trained") != trained_id(folder.path)):
+  name, trained = os.path.basename(folder.path), trained_id(folder.path)
+  present = info.get("folder") == name and info.get("trained") == trained
+  if "folder" in info and not present:
     # stale: the call reads the baseline again and keeps this record as an earlier one
     past.insert(0, {k: v for k, v in info.items() if k not in ("earlier", "job", "run")})
-  elif "folder" in info and (not need_period or "period" in info):
+  if not present and not need_period:
+    try:        # the record the call will write, where it needs no period: from the curves
+      stages.check_baseline_first(ref_job, folder)
+      info = {**info, "folder": name, "seed": stages.best_seed(ref_job, folder),
+              "trained": trained}
+      present = True
+    except ValueError:              # every seed diverged (the call waits), or not condition 0
+      pass
+  if present and (not need_period or "period" in info):
     c = dataclasses.replace(e)
     _resolve_present(c, info, s, need_period)
     done = c.job is not None and locate(c.job, s.out, s.config, s.seeds)

@@ -172,3 +172,18 @@ def test_the_plan_lists_a_stage_2_run_finished_under_a_cached_record_as_finished
   assert dict(e.job.traced)["phase_period"] == 0.61 and e.source == old
   _stages(tmp_path, {"folder": "default-aaaa", "seed": 0, "trained": ""})
   assert plan()[0].endswith("2 more after the baseline, 1 condition(s) finished")
+
+
+def test_the_plan_finds_a_pre_trained_run_before_any_stage_record(tmp_path):
+  """No stages.json yet (a results tree copied before its first report): the call picks the
+  baseline's seed from its curves alone (seed 1 here) and finds the pre-trained run on it
+  finished; --plan does the same, writing nothing."""
+  base = _folder(tmp_path, "default-aaaa", 3, returns=lambda c, seed, i: 2.0 if seed else 1.0)
+  job = make_job("hopper", dataclasses.replace(CONDS["pre-trained"],
+                                               representation=f"{base}:1@2"), TINY)
+  _folder(tmp_path, folder_name([job], TINY, SEEDS), 3, job.record(TINY, SEEDS))
+  head = next(ln for ln in describe([REP], ["hopper"], _settings(tmp_path)).splitlines()
+              if ln.startswith("hopper:"))
+  assert head.endswith("1 more after the baseline, 2 condition(s) finished")  # waits: phase
+  assert not os.path.exists(tmp_path / "representation")
+  assert _resolved(tmp_path)["pre-trained"].job == job
