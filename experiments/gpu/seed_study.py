@@ -44,25 +44,22 @@ def main(src: str, dest: str, seeds: str, budget: str, plan: str) -> None:
   for robot in sorted(os.listdir(runs)):
     if robot == "logs" or not os.path.isdir(os.path.join(runs, robot)):
       continue
+    have = os.path.join(dest, "runs", robot)
+    there = os.listdir(have) if os.path.isdir(have) else []     # this work folder's own
     if robot in fresh:
       print(f"not seeded: runs/{robot}/ (its PLAN item names a section whose stage needs the "
             "baseline's checkpoints, which results/ does not keep: it trains again)")
-      have = os.path.join(dest, "runs", robot)
-      if os.path.isdir(have) and any(not os.path.isdir(os.path.join(have, d, "checkpoints"))
-                                     for d in os.listdir(have)):
+      if any(not os.path.isdir(os.path.join(have, d, "checkpoints")) for d in there):
         print(f"WARNING: runs/{robot}/ of this work folder holds folders seeded by an earlier "
               "PLAN, without checkpoints: a baseline among them counts as finished and the "
               "stages on its policies cannot train here (a fresh machine, or remove them)")
       continue
-    have = os.path.join(dest, "runs", robot)
-    new = [d for d in sorted(os.listdir(os.path.join(runs, robot)))
-           if not os.path.exists(os.path.join(have, d))]
+    new = [d for d in sorted(os.listdir(os.path.join(runs, robot))) if d not in there]
     for d in new:
       shutil.copytree(os.path.join(runs, robot, d), os.path.join(have, d))
     if new:
-      kept.append(f"runs/{robot}/" if len(new) == len(os.listdir(have)) else
-                  f"runs/{robot}/ ({len(new)} folder(s) beside {len(os.listdir(have)) - len(new)}"
-                  " of this work folder)")
+      kept.append(f"runs/{robot}/ ({len(new)} folder(s) beside {len(there)} of this work folder)"
+                  if there else f"runs/{robot}/")
   print(f"seeded {dest} from {src}: {' '.join(kept) or 'nothing'}")
 
 
