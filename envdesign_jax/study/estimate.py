@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import os
 import statistics
 
@@ -145,6 +146,32 @@ class GpuTimings:
 
 
 KINDS = ("pre-trained", "phase")
+
+# What a device call costs beyond its training (experiments/gpu/README.md, 2026-12-24, H100): a
+# machine's start counted about 80 s (a 513 s call spent 594 s of the budget), and each call
+# about 20 s beyond its wait (the set-up, the archive, the gap to the next call); the first call
+# of experiments/gpu/study.sh waits 500 s, each next one 540 s.
+START_S, PER_CALL_S, FIRST_WAIT_S, WAIT_S = 80, 20, 500, 540
+
+
+@dataclasses.dataclass(frozen=True)
+class DeviceCall:
+  """The device call for ``minutes`` of training as estimated: its MAX_MIN (a minute over the
+  estimate, rounded up), the study.sh calls that wait it out, and the device budget they
+  spend with the machine's start."""
+
+  max_min: int
+  calls: int
+  budget_s: int
+
+
+def device_call(minutes: float) -> DeviceCall:
+  """The call to size for ``minutes`` (GpuTimings.as_called) on a fresh machine."""
+  if not (minutes >= 0 and math.isfinite(minutes)):
+    raise ValueError(f"minutes must be a finite number >= 0, got {minutes!r}")
+  max_min = math.ceil(minutes) + 1
+  calls = 1 + math.ceil(max(0, 60 * max_min - FIRST_WAIT_S) / WAIT_S)
+  return DeviceCall(max_min, calls, START_S + 60 * max_min + PER_CALL_S * calls)
 
 
 def kind_of(static_env, representation) -> str | None:

@@ -10,14 +10,15 @@ training uses, with those placeholders standing in, so nothing is rolled out or 
 run folders' config.json and curves.csv and the sections' stages.json (a stage-2 condition
 finished under a cached stage record is listed finished: resolve.peek_finished). Each program
 to train gets an estimate of its minutes on a GPU from the GPU runs under ``--out``
-(study.estimate), to size a device call by.
+(study.estimate), to size a device call by; the last line sizes it (MAX_MIN, the
+study.sh calls and the device budget they spend: estimate.device_call).
 """
 from __future__ import annotations
 
 import dataclasses
 import os
 
-from envdesign_jax.study.estimate import GpuTimings, Program, gpu_timings, kind_of
+from envdesign_jax.study.estimate import GpuTimings, Program, device_call, gpu_timings, kind_of
 from envdesign_jax.study.jobs import Job, group_jobs, locate, read_folder, stage_source, standin_job
 from envdesign_jax.study.resolve import peek_finished, read_json, stage_file
 from envdesign_jax.study.runner import _plan, check_conditions
@@ -209,4 +210,10 @@ def describe(sections, robots, s: Settings, only=None, timings_from: str | None 
   called = est.timings.as_called(*_as_called(planned, entries, sections, s, only, waiting))
   if (last := est.line(timings_from or s.out, called)) is not None:
     lines.append(last)
+  if called is not None and not est.untimed:
+    c = device_call(called)
+    lines.append(f"device call: MAX_MIN={c.max_min} (a minute over the estimate), {c.calls} "
+                 f"study.sh call(s), about {c.budget_s} s of the session's device budget with a "
+                 "fresh machine's start (experiments/gpu/README.md; a failed start costs about "
+                 "90 s more, a refusal 15 s)")
   return "\n".join(lines)

@@ -11,7 +11,7 @@ import pytest
 
 from envdesign_jax.study import SECTIONS, Settings
 from envdesign_jax.study.__main__ import main
-from envdesign_jax.study.estimate import GpuTimings, Program, gpu_timings
+from envdesign_jax.study.estimate import Program, gpu_timings
 from envdesign_jax.study.jobs import make_job
 from envdesign_jax.study.plan import describe
 from envdesign_jax.td3 import TD3Config
@@ -234,7 +234,10 @@ def test_each_program_gets_a_gpu_estimate_from_the_gpu_runs_there(tmp_path):
   # (baseline finished before the call: none compiles in the first pass) compile: phase
   # 490-580 s, trains 580-780 s while pre-trained compiles (90 s); pre-trained 780-980 s
   os.makedirs(tmp_path / "runs" / "hopper" / "default-x" / "checkpoints")
-  last = describe(secs, ["hopper"], _settings(tmp_path)).splitlines()[-1]
+  *_, last, call = describe(secs, ["hopper"], _settings(tmp_path)).splitlines()
+  # MAX_MIN 17 + 1; 1080 s wait in three calls (500 + 540 + 40); 80 + 1080 + 3 x 20 s
+  assert call.startswith("device call: MAX_MIN=18 (a minute over the estimate), 3 study.sh "
+                         "call(s), about 1220 s of the session's device budget")
   assert last.startswith("GPU estimate: about 16.3 min as one call trains them, in this "
                          "order, each compile but the first behind the training before it; "
                          "at most 20.3 min for the programs of hopper (")
@@ -245,32 +248,6 @@ def test_each_program_gets_a_gpu_estimate_from_the_gpu_runs_there(tmp_path):
       f"GPU estimate: none (no run folder of hopper under {other} was trained on a GPU)")
 
 
-def test_a_call_s_compiles_are_laid_out_as_the_study_trains():
-  """GpuTimings.as_called against timelines worked by hand (seconds): Hopper 2000 us and Ant
-  3000 us an env step (200 s and 300 s for 100k), a static compile 90 s, a held one 150 s."""
-  t = GpuTimings(env_us={"hopper": [2000.0], "ant": [3000.0]},
-                 robot_compile_s={("hopper", False): [90.0], ("ant", True): [150.0]})
-  h, ant_held = Program("hopper", BUDGET), Program("ant", BUDGET, held=True)
-  # h compiles 0-90, trains 90-290 while Ant's held compiles (90-240); Ant trains 290-590
-  # while h compiles (290-380); the last h trains 590-790 while the early phase compiles
-  # (590-680); phase trains 790-990 while pre-trained compiles (790-880); it trains 990-1190
-  first = [h, ant_held, h]
-  second = [Program("hopper", BUDGET, early=True), h]
-  assert t.as_called(first, second) == pytest.approx(1190 / 60)
-  # the second pass's first program, not early, compiles in front of its training:
-  # h 90-290, pre-trained compiles 290-380 and trains 380-580
-  assert t.as_called([h], [h]) == pytest.approx(580 / 60)
-  # a compile longer than the training before it shows by the difference: 300 s compiles,
-  # h 300-500 while the next compiles (300-600), which then trains 600-800
-  slow = GpuTimings(env_us={"hopper": [2000.0]}, robot_compile_s={("hopper", False): [300.0]})
-  assert slow.as_called([h, h], []) == pytest.approx(800 / 60)
-  # only stage-2 programs (their baseline finished before the call): the first compiles itself
-  assert t.as_called([], [h, h]) == pytest.approx((90 + 200 + 200) / 60)
-  # a robot with no GPU timing: no layout
-  assert t.as_called([h, Program("walker2d", BUDGET)], []) is None
-  assert t.as_called([], []) is None
-
-
 def test_timings_from_another_folder_and_its_errors(tmp_path, capsys):
   """--timings-from DIR estimates a plan over a folder that holds no GPU run from DIR's; it is
   refused without --plan, and where DIR has no runs/ folder."""
@@ -279,7 +256,7 @@ def test_timings_from_another_folder_and_its_errors(tmp_path, capsys):
   _timed(timed, "hopper", "a", 2000.0, 90.0)
   assert main(["hopper=termination", "--seeds", "5", "--budget", str(BUDGET), "--out", str(out),
                "--plan", "--timings-from", str(timed)]) == 0
-  last = capsys.readouterr().out.splitlines()[-1]
+  last = capsys.readouterr().out.splitlines()[-2]
   # one static program: compile 90 s + 200 s
   assert last.startswith("GPU estimate: about 4.8 min as one call trains them")
   assert f"from the GPU runs under {timed} on" in last

@@ -1,0 +1,49 @@
+"""How long one study call takes on a GPU as it lays its compiles out (GpuTimings.as_called),
+and the device call sized from that (estimate.device_call): against timelines and costs worked
+by hand."""
+from __future__ import annotations
+
+import pytest
+
+from envdesign_jax.study.estimate import GpuTimings, Program, device_call
+
+BUDGET = 100_000
+
+
+def test_a_call_s_compiles_are_laid_out_as_the_study_trains():
+  """GpuTimings.as_called against timelines worked by hand (seconds): Hopper 2000 us and Ant
+  3000 us an env step (200 s and 300 s for 100k), a static compile 90 s, a held one 150 s."""
+  t = GpuTimings(env_us={"hopper": [2000.0], "ant": [3000.0]},
+                 robot_compile_s={("hopper", False): [90.0], ("ant", True): [150.0]})
+  h, ant_held = Program("hopper", BUDGET), Program("ant", BUDGET, held=True)
+  # h compiles 0-90, trains 90-290 while Ant's held compiles (90-240); Ant trains 290-590
+  # while h compiles (290-380); the last h trains 590-790 while the early phase compiles
+  # (590-680); phase trains 790-990 while pre-trained compiles (790-880); it trains 990-1190
+  first = [h, ant_held, h]
+  second = [Program("hopper", BUDGET, early=True), h]
+  assert t.as_called(first, second) == pytest.approx(1190 / 60)
+  # the second pass's first program, not early, compiles in front of its training:
+  # h 90-290, pre-trained compiles 290-380 and trains 380-580
+  assert t.as_called([h], [h]) == pytest.approx(580 / 60)
+  # a compile longer than the training before it shows by the difference: 300 s compiles,
+  # h 300-500 while the next compiles (300-600), which then trains 600-800
+  slow = GpuTimings(env_us={"hopper": [2000.0]}, robot_compile_s={("hopper", False): [300.0]})
+  assert slow.as_called([h, h], []) == pytest.approx(800 / 60)
+  # only stage-2 programs (their baseline finished before the call): the first compiles itself
+  assert t.as_called([], [h, h]) == pytest.approx((90 + 200 + 200) / 60)
+  # a robot with no GPU timing: no layout
+  assert t.as_called([h, Program("walker2d", BUDGET)], []) is None
+  assert t.as_called([], []) is None
+
+
+def test_a_device_call_is_sized_from_the_estimate():
+  """MAX_MIN a minute over the estimate (rounded up); study.sh waits 500 s in its first call and
+  540 s in each next; the budget adds a start (80 s) and 20 s a call (2026-12-24's costs)."""
+  one = device_call(4.8)                         # 360 s: one call
+  assert (one.max_min, one.calls, one.budget_s) == (6, 1, 80 + 360 + 20)
+  full = device_call(19.0)                       # 1200 s: 500 + 540 + 160, three calls
+  assert (full.max_min, full.calls, full.budget_s) == (20, 3, 80 + 1200 + 60)
+  assert device_call(7.0).max_min == 8           # a whole minute still gets its minute
+  for bad in (-1.0, float("nan"), float("inf")):
+    with pytest.raises(ValueError, match=r"minutes must be a finite number >= 0, got"):
+      device_call(bad)
