@@ -152,6 +152,9 @@ KINDS = ("pre-trained", "phase")
 # about 20 s beyond its wait (the set-up, the archive, the gap to the next call); the first call
 # of experiments/gpu/study.sh waits 500 s, each next one 540 s.
 START_S, PER_CALL_S, FIRST_WAIT_S, WAIT_S = 80, 20, 500, 540
+# a section's cross-test (sections.Section.generalisation: isd, torque_limits) of one robot
+# after the training, about a minute on a GPU (2026-12-21, H100)
+CROSS_TEST_S = 60
 
 
 @dataclasses.dataclass(frozen=True)
@@ -165,13 +168,17 @@ class DeviceCall:
   budget_s: int
 
 
-def device_call(minutes: float) -> DeviceCall:
-  """The call to size for ``minutes`` (GpuTimings.as_called) on a fresh machine."""
+def device_call(minutes: float, after_s: float = 0.0) -> DeviceCall:
+  """The call to size for ``minutes`` (GpuTimings.as_called) on a fresh machine; ``after_s``:
+  the seconds its sections spend after MAX_MIN (the cross-tests, CROSS_TEST_S a robot)."""
   if not (minutes >= 0 and math.isfinite(minutes)):
     raise ValueError(f"minutes must be a finite number >= 0, got {minutes!r}")
+  if not (after_s >= 0 and math.isfinite(after_s)):
+    raise ValueError(f"after_s must be a finite number >= 0, got {after_s!r}")
   max_min = math.ceil(minutes) + 1
-  calls = 1 + math.ceil(max(0, 60 * max_min - FIRST_WAIT_S) / WAIT_S)
-  return DeviceCall(max_min, calls, START_S + 60 * max_min + PER_CALL_S * calls)
+  wait = 60 * max_min + after_s
+  calls = 1 + math.ceil(max(0, wait - FIRST_WAIT_S) / WAIT_S)
+  return DeviceCall(max_min, calls, math.ceil(START_S + wait + PER_CALL_S * calls))
 
 
 def kind_of(static_env, representation) -> str | None:

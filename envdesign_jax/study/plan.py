@@ -18,7 +18,14 @@ from __future__ import annotations
 import dataclasses
 import os
 
-from envdesign_jax.study.estimate import GpuTimings, Program, device_call, gpu_timings, kind_of
+from envdesign_jax.study.estimate import (
+  CROSS_TEST_S,
+  GpuTimings,
+  Program,
+  device_call,
+  gpu_timings,
+  kind_of,
+)
 from envdesign_jax.study.jobs import Job, group_jobs, locate, read_folder, stage_source, standin_job
 from envdesign_jax.study.resolve import peek_finished, read_json, stage_file
 from envdesign_jax.study.runner import _plan, check_conditions
@@ -211,9 +218,15 @@ def describe(sections, robots, s: Settings, only=None, timings_from: str | None 
   if (last := est.line(timings_from or s.out, called)) is not None:
     lines.append(last)
   if called is not None and not est.untimed:
-    c = device_call(called)
+    # a cross-tested section of a robot that trains (its table is written after MAX_MIN)
+    crossed = {sec.name for sec in sections if sec.generalisation is not None}
+    trains = set(unfinished([e.job for e in entries if e.job is not None], s))
+    tested = {(e.robot, e.section) for e in entries
+              if e.section in crossed and (e.job is None or e.job in trains)}
+    c = device_call(called, CROSS_TEST_S * len(tested))
+    after = f" and {len(tested)} cross-test(s) after MAX_MIN" if tested else ""
     lines.append(f"device call: MAX_MIN={c.max_min} (a minute over the estimate), {c.calls} "
                  f"study.sh call(s), about {c.budget_s} s of the session's device budget with a "
-                 "fresh machine's start (experiments/gpu/README.md; a failed start costs about "
-                 "90 s more, a refusal 15 s)")
+                 f"fresh machine's start{after} (experiments/gpu/README.md; a failed start "
+                 "costs about 90 s more, a refusal 15 s)")
   return "\n".join(lines)

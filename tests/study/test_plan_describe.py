@@ -256,10 +256,17 @@ def test_timings_from_another_folder_and_its_errors(tmp_path, capsys):
   _timed(timed, "hopper", "a", 2000.0, 90.0)
   assert main(["hopper=termination", "--seeds", "5", "--budget", str(BUDGET), "--out", str(out),
                "--plan", "--timings-from", str(timed)]) == 0
-  last = capsys.readouterr().out.splitlines()[-2]
-  # one static program: compile 90 s + 200 s
+  *_, last, call = capsys.readouterr().out.splitlines()
+  # one static program: compile 90 s + 200 s; MAX_MIN 6, 80 + 360 + 20 s
   assert last.startswith("GPU estimate: about 4.8 min as one call trains them")
   assert f"from the GPU runs under {timed} on" in last
+  assert "MAX_MIN=6 (a minute over the estimate), 1 study.sh call(s), about 460 s" in call
+  # isd's 8 kappas are one program too, and its cross-test adds a minute after MAX_MIN
+  assert main(["hopper=isd", "--seeds", "5", "--budget", str(BUDGET), "--out", str(out),
+               "--plan", "--timings-from", str(timed)]) == 0
+  call = capsys.readouterr().out.splitlines()[-1]
+  assert "MAX_MIN=6 (a minute over the estimate), 1 study.sh call(s), about 520 s of the " \
+         "session's device budget with a fresh machine's start and 1 cross-test(s)" in call
   for argv, why in (([], "is for --plan's estimates: give --plan too"),
                     (["--plan"], "no runs/ folder there")):
     with pytest.raises(SystemExit):
