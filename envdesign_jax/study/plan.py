@@ -172,6 +172,7 @@ def describe(sections, robots, s: Settings, only=None, timings_from: str | None 
   lines = [f"plan: {', '.join(sec.name for sec in sections)}; {n_seeds} seed(s) x "
            f"{s.config.total_steps} env steps per run; under {s.out}"]
   todo_programs = todo_runs = waiting_programs = 0
+  trains: set[Job] = set()            # the first-stage jobs this call trains
   est = _Estimates(gpu_timings(timings_from or s.out))
   waiting = set()                     # stage-2 programs this call can train
   for robot in dict.fromkeys(e.robot for e in entries):
@@ -185,6 +186,7 @@ def describe(sections, robots, s: Settings, only=None, timings_from: str | None 
     located = {j: locate(j, s.out, s.config, s.seeds) for j in stage1}
     done = [j for j in stage1 if located[j] is not None and located[j].finished]
     todo = group_jobs([j for j in stage1 if j not in done])
+    trains.update(j for group in todo for j in group)
     later = group_jobs([j for j, e in first.items() if e.job is None])
     lines.append(f"{robot}: {len(todo)} program(s) to train, {len(later)} more after the "
                  f"baseline, {len(done)} condition(s) finished")
@@ -218,11 +220,10 @@ def describe(sections, robots, s: Settings, only=None, timings_from: str | None 
   if (last := est.line(timings_from or s.out, called)) is not None:
     lines.append(last)
   if called is not None and not est.untimed:
-    # a cross-tested section of a robot that trains (its table is written after MAX_MIN)
+    # a cross-tested section of a robot that trains (its table is written after MAX_MIN; such
+    # sections have no stage-2 conditions)
     crossed = {sec.name for sec in sections if sec.generalisation is not None}
-    trains = set(unfinished([e.job for e in entries if e.job is not None], s))
-    tested = {(e.robot, e.section) for e in entries
-              if e.section in crossed and (e.job is None or e.job in trains)}
+    tested = {(e.robot, e.section) for e in entries if e.section in crossed and e.job in trains}
     c = device_call(called, CROSS_TEST_S * len(tested))
     after = f" and {len(tested)} cross-test(s) after MAX_MIN" if tested else ""
     lines.append(f"device call: MAX_MIN={c.max_min} (a minute over the estimate), {c.calls} "
