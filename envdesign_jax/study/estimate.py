@@ -147,11 +147,15 @@ class GpuTimings:
 
 KINDS = ("pre-trained", "phase")
 
-# What a device call costs beyond its training (experiments/gpu/README.md, 2026-12-24, H100): a
-# machine's start counted about 80 s (a 513 s call spent 594 s of the budget), and each call
+# What a device call costs beyond its training (experiments/gpu/README.md, 2026-12-24): a
+# machine's start counted about 80 s on an H100 (a 513 s call spent 594 s of the budget) and 180 s
+# on an H200 (a 516 s call spent 695 s), the larger taken as a call may get either; each call
 # about 20 s beyond its wait (the set-up, the archive, the gap to the next call); the first call
 # of experiments/gpu/study.sh waits 500 s, each next one 540 s.
-START_S, PER_CALL_S, FIRST_WAIT_S, WAIT_S = 80, 20, 500, 540
+START_S, PER_CALL_S, FIRST_WAIT_S, WAIT_S = 180, 20, 500, 540
+# the study process's sections written after its last program (figures, tables, STUDY.md: 35 s
+# for two sections on an H200, 2026-12-24), beyond --max-minutes as the cross-tests are
+REPORT_S = 40
 # a section's cross-test (sections.Section.generalisation: isd, torque_limits) of one robot
 # after the training, about a minute on a GPU (2026-12-21, H100)
 CROSS_TEST_S = 60
@@ -170,13 +174,14 @@ class DeviceCall:
 
 def device_call(minutes: float, after_s: float = 0.0) -> DeviceCall:
   """The call to size for ``minutes`` (GpuTimings.as_called) on a fresh machine; ``after_s``:
-  the seconds its sections spend after MAX_MIN (the cross-tests, CROSS_TEST_S a robot)."""
+  the seconds its sections spend after MAX_MIN (the cross-tests, CROSS_TEST_S a robot) beside
+  the REPORT_S that writing them takes."""
   if not (minutes >= 0 and math.isfinite(minutes)):
     raise ValueError(f"minutes must be a finite number >= 0, got {minutes!r}")
   if not (after_s >= 0 and math.isfinite(after_s)):
     raise ValueError(f"after_s must be a finite number >= 0, got {after_s!r}")
   max_min = math.ceil(minutes) + 1
-  wait = 60 * max_min + after_s
+  wait = 60 * max_min + after_s + REPORT_S
   calls = 1 + math.ceil(max(0, wait - FIRST_WAIT_S) / WAIT_S)
   return DeviceCall(max_min, calls, math.ceil(START_S + wait + PER_CALL_S * calls))
 

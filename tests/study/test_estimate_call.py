@@ -38,16 +38,18 @@ def test_a_call_s_compiles_are_laid_out_as_the_study_trains():
 
 def test_a_device_call_is_sized_from_the_estimate():
   """MAX_MIN a minute over the estimate (rounded up); study.sh waits 500 s in its first call and
-  540 s in each next; the budget adds a start (80 s), 20 s a call (2026-12-24's costs) and the
-  time spent after MAX_MIN."""
-  one = device_call(4.8)                         # 360 s: one call
-  assert (one.max_min, one.calls, one.budget_s) == (6, 1, 80 + 360 + 20)
-  full = device_call(19.0)                       # 1200 s: 500 + 540 + 160, three calls
-  assert (full.max_min, full.calls, full.budget_s) == (20, 3, 80 + 1200 + 60)
+  540 s in each next; the wait adds the 40 s of writing the sections after MAX_MIN, the budget a
+  start (180 s), 20 s a call (2026-12-24's costs) and the time spent after MAX_MIN."""
+  one = device_call(4.8)                         # 360 + 40 s: one call
+  assert (one.max_min, one.calls, one.budget_s) == (6, 1, 180 + 400 + 20)
+  full = device_call(19.0)                       # 1240 s: 500 + 540 + 200, three calls
+  assert (full.max_min, full.calls, full.budget_s) == (20, 3, 180 + 1240 + 60)
   assert device_call(7.0).max_min == 8           # a whole minute still gets its minute
-  # two cross-tests after MAX_MIN (60 s each): 480 + 120 s waited in two calls
+  assert device_call(5.5).calls == 1             # 420 + 40 s: within the first call's 500 s
+  assert device_call(6.1).calls == 2             # 480 + 40 s: the reports need a second call
+  # two cross-tests after MAX_MIN (60 s each): 480 + 120 + 40 s waited in two calls
   two = device_call(7.0, after_s=120.0)
-  assert (two.max_min, two.calls, two.budget_s) == (8, 2, 80 + 600 + 40)
+  assert (two.max_min, two.calls, two.budget_s) == (8, 2, 180 + 640 + 40)
   with pytest.raises(ValueError, match=r"after_s must be a finite number >= 0, got -1"):
     device_call(7.0, after_s=-1)
   for bad in (-1.0, float("nan"), float("inf")):

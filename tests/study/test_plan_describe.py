@@ -235,9 +235,10 @@ def test_each_program_gets_a_gpu_estimate_from_the_gpu_runs_there(tmp_path):
   # 490-580 s, trains 580-780 s while pre-trained compiles (90 s); pre-trained 780-980 s
   os.makedirs(tmp_path / "runs" / "hopper" / "default-x" / "checkpoints")
   *_, last, call = describe(secs, ["hopper"], _settings(tmp_path)).splitlines()
-  # MAX_MIN 17 + 1; 1080 s wait in three calls (500 + 540 + 40); 80 + 1080 + 3 x 20 s
+  # MAX_MIN 17 + 1; 1080 s + 40 s of reports waited in three calls (500 + 540 + 80);
+  # 180 + 1120 + 3 x 20 s
   assert call.startswith("device call: MAX_MIN=18 (a minute over the estimate), 3 study.sh "
-                         "call(s), about 1220 s of the session's device budget")
+                         "call(s), about 1360 s of the session's device budget")
   assert last.startswith("GPU estimate: about 16.3 min as one call trains them, in this "
                          "order, each compile but the first behind the training before it; "
                          "at most 20.3 min for the programs of hopper (")
@@ -257,15 +258,15 @@ def test_timings_from_another_folder_and_its_errors(tmp_path, capsys):
   assert main(["hopper=termination", "--seeds", "5", "--budget", str(BUDGET), "--out", str(out),
                "--plan", "--timings-from", str(timed)]) == 0
   *_, last, call = capsys.readouterr().out.splitlines()
-  # one static program: compile 90 s + 200 s; MAX_MIN 6, 80 + 360 + 20 s
+  # one static program: compile 90 s + 200 s; MAX_MIN 6, 180 + 360 + 40 (reports) + 20 s
   assert last.startswith("GPU estimate: about 4.8 min as one call trains them")
   assert f"from the GPU runs under {timed} on" in last
-  assert "MAX_MIN=6 (a minute over the estimate), 1 study.sh call(s), about 460 s" in call
+  assert "MAX_MIN=6 (a minute over the estimate), 1 study.sh call(s), about 600 s" in call
   # isd's 8 kappas are one program too, and its cross-test adds a minute after MAX_MIN
   assert main(["hopper=isd", "--seeds", "5", "--budget", str(BUDGET), "--out", str(out),
                "--plan", "--timings-from", str(timed)]) == 0
   call = capsys.readouterr().out.splitlines()[-1]
-  assert "MAX_MIN=6 (a minute over the estimate), 1 study.sh call(s), about 520 s of the " \
+  assert "MAX_MIN=6 (a minute over the estimate), 1 study.sh call(s), about 660 s of the " \
          "session's device budget with a fresh machine's start and 1 cross-test(s)" in call
   for argv, why in (([], "is for --plan's estimates: give --plan too"),
                     (["--plan"], "no runs/ folder there")):
