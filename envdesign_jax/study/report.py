@@ -225,6 +225,10 @@ def _readme(sec, status, s, commands, stage_info, t_md, gen_md, prov, gen_notes=
     for robot, info in stage_info.items():
       lines.append(f"- {robot}: baseline controller = seed {info['seed']} of "
                    f"`{info['folder']}` (highest final test return){_period(info, fallback)}")
+      if "copy_final" in info:        # runner._stage_copies
+        lines[-1] += (f"; this copy of the baseline ends at {info['copy_final']:.1f} (final "
+                      f"test return, mean of {info['copy_seeds']} seed(s)); the table's "
+                      f"baseline row is `{info['reported']}`, trained first")
       lines += [f"  - {rec['condition']}: trained from an earlier copy of the baseline, seed "
                 f"{rec['seed']} of `{rec['folder']}`{_period(rec, fallback)}"
                 for rec in info.get("kept", [])]

@@ -11,8 +11,9 @@ import pandas as pd
 
 from envdesign_jax.run import condition_label
 from envdesign_jax.run.ahead import Ahead
+from envdesign_jax.stats import LAST, per_seed_scores
 from envdesign_jax.study import report, stages
-from envdesign_jax.study.jobs import job_curves, locate, make_job, trained_id
+from envdesign_jax.study.jobs import job_curves, locate, make_job, read_folder, trained_id
 from envdesign_jax.study.resolve import early_actor_stages, read_json, resolve_entries, stage_file
 from envdesign_jax.study.sections import (
   ALL_ROBOTS,
@@ -256,6 +257,28 @@ def collect(sec_name: str, entries, s: Settings) -> tuple[pd.DataFrame, list[dic
   return curves, status
 
 
+def _stage_copies(sec: Section, entries, status: list[dict], info: dict, s: Settings):
+  """Adds to each robot's stage record in ``info`` (for the README's Stages, not stages.json)
+  whose baseline copy, the stages' source, is not the folder the section's baseline row
+  reports (jobs.locate: the one trained first) that copy's final test return, the mean over
+  its seeds ("copy_final", "copy_seeds"), and the row's folder ("reported"): the stage-2
+  conditions are compared with the reported baseline, not with the copy they came from."""
+  for robot, rec in info.items():
+    row = next((r for r in status if r["robot"] == robot
+                and r["condition"] == sec.reference), None)
+    src = os.path.join("runs", robot, str(rec.get("folder", "")))
+    if row is None or not rec.get("folder") or row["folder"] in ("", src):
+      continue
+    ref = next(e for e in entries if e.section == sec.name and e.robot == robot
+               and e.cond.name == sec.reference)
+    copy = read_folder(os.path.join(s.out, src))
+    rows = job_curves(ref.job, copy) if copy is not None and copy.finished else pd.DataFrame()
+    if len(rows):
+      scores = per_seed_scores(rows, last=LAST, by=())
+      rec.update(copy_final=float(scores["final"].mean()), copy_seeds=len(scores),
+                 reported=row["folder"])
+
+
 def _early(entries, sections, s: Settings, only):
   """train_jobs' ``then``: what the first pass's last program compiles beside it, the phase
   stand-ins of every baseline that is to train (stage2_ahead, taken now: once a baseline has
@@ -301,6 +324,7 @@ def run_sections(sections: list[Section], robots, s: Settings, command: str,
         if PERIOD not in e.cond.options.values():
           rec.pop("period", None)           # a period is named only where the condition used one
         info[e.robot].setdefault("kept", []).append(rec)
+    _stage_copies(sec, everyone, status, info, s)
     # the command is recorded as one that trained the section only where it trained one of the
     # section's programs (a rerun that finds them finished, or has no time to start, did not)
     mine = any(e.job in trained for e in everyone if e.section == sec.name)

@@ -134,6 +134,35 @@ def test_the_readme_names_the_copy_a_condition_was_trained_from(tmp_path):
     assert "kept" not in json.load(f)["hopper"]
 
 
+def test_the_readme_gives_the_return_of_a_stage_source_other_than_the_reported_baseline(
+        tmp_path):
+  """A baseline trained again as the stages' source (a device call: results/ keeps no
+  checkpoints) is not the table's baseline row (jobs.locate: the copy trained first); the
+  README's Stages give that copy's own final test return beside it (2026-12-24: HalfCheetah's
+  copy ended at 536.5, the reported baseline at 102.1)."""
+  _folder(tmp_path, "default-aaaa", 3)                    # trained first: test return 1.0
+  copy = _folder(tmp_path, "default-cccc", 3, returns=lambda c, seed, i: 5.0 + seed + i)
+  _trained(copy, "2026-12-24T12:39:42+00:00")
+  _stages(tmp_path, {"folder": "default-cccc", "seed": 1, "trained": "2026-12-24T12:39:42+00:00",
+                     "period": _period(0.8)})
+  run_sections([REP], ["hopper"], _settings(tmp_path), "cmd", train=False)
+  readme = (tmp_path / "representation" / "README.md").read_text()
+  # the copy's seeds end at the mean of their last 3 evaluations: 6.0 and 7.0
+  assert ("- hopper: baseline controller = seed 1 of `default-cccc` (highest final test "
+          "return); gait period T = 0.8000 s (median over joints of [0.8, 1.6, 0.8], a "
+          "1000-step episode); this copy of the baseline ends at 6.5 (final test return, mean "
+          "of 2 seed(s)); the table's baseline row is `runs/hopper/default-aaaa`, trained "
+          "first") in readme
+  assert "| hopper | baseline | finished | runs/hopper/default-aaaa |" in readme
+  assert "| hopper | baseline | 2 | 1.0 [1.0, 1.0] |" in readme
+  # where the source is the reported baseline, nothing is added
+  _stages(tmp_path, {"folder": "default-aaaa", "seed": 0, "trained": "",
+                     "period": _period(0.8)})
+  run_sections([REP], ["hopper"], _settings(tmp_path), "cmd", train=False)
+  readme = (tmp_path / "representation" / "README.md").read_text()
+  assert "seed 0 of `default-aaaa`" in readme and "this copy of the baseline" not in readme
+
+
 def test_the_plan_lists_a_stage_2_run_finished_under_a_cached_record_as_finished(tmp_path):
   _folder(tmp_path, "default-aaaa", 3)
   old = {"folder": "default-bbbb", "seed": 1, "trained": "x", "period": _period(0.61)}
