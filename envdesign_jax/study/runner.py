@@ -11,7 +11,6 @@ import pandas as pd
 
 from envdesign_jax.run import condition_label
 from envdesign_jax.run.ahead import Ahead
-from envdesign_jax.stats import LAST, per_seed_scores
 from envdesign_jax.study import report, stages
 from envdesign_jax.study.jobs import job_curves, locate, make_job, read_folder, trained_id
 from envdesign_jax.study.resolve import early_actor_stages, read_json, resolve_entries, stage_file
@@ -272,10 +271,13 @@ def _stage_copies(sec: Section, entries, status: list[dict], info: dict, s: Sett
     ref = next(e for e in entries if e.section == sec.name and e.robot == robot
                and e.cond.name == sec.reference)
     copy = read_folder(os.path.join(s.out, src))
-    rows = job_curves(ref.job, copy) if copy is not None and copy.finished else pd.DataFrame()
-    if len(rows):
-      scores = per_seed_scores(rows, last=LAST, by=())
-      rec.update(copy_final=float(scores["final"].mean()), copy_seeds=len(scores),
+    if copy is None or not copy.finished:
+      continue
+    # the table's own summary (report.table: a copy with a diverged seed gives none)
+    t = report.table(job_curves(ref.job, copy).assign(robot=robot, condition=sec.reference,
+                                                      finished=True))
+    if len(t):
+      rec.update(copy_final=float(t["final"].iloc[0]), copy_seeds=int(t["n_seeds"].iloc[0]),
                  reported=row["folder"])
 
 

@@ -1,8 +1,8 @@
 """Humanoid's two sections (control_frequency, representation) end to end on the CPU at a tiny
 budget, as a lease would run them (`PLAN="humanoid=control_frequency,representation"`): no GPU
 run of Humanoid exists yet, so this is what checks its programs before one. Marked slow: three
-Humanoid programs of about four minutes of compile each on two cores (12.6 min for the same
-call from the command line, 2026-12-24)."""
+Humanoid programs of about four minutes of compile each on two cores (659 s in all,
+2026-12-24)."""
 from __future__ import annotations
 
 import json

@@ -163,6 +163,22 @@ def test_the_readme_gives_the_return_of_a_stage_source_other_than_the_reported_b
   assert "seed 0 of `default-aaaa`" in readme and "this copy of the baseline" not in readme
 
 
+def test_a_stage_source_with_a_diverged_seed_gives_no_return_and_the_report_stands(tmp_path):
+  """The copy's return is the table's summary of it (report.table), which a non-finite seed
+  leaves out; until the review of 2026-12-24 such a copy stopped the whole report (stats'
+  per-seed scores refuse NaN)."""
+  _folder(tmp_path, "default-aaaa", 3)
+  copy = _folder(tmp_path, "default-cccc", 3,
+                 returns=lambda c, seed, i: float("nan") if seed == 1 else 5.0)
+  _trained(copy, "2026-12-24T12:39:42+00:00")
+  _stages(tmp_path, {"folder": "default-cccc", "seed": 0, "trained": "2026-12-24T12:39:42+00:00",
+                     "period": _period(0.8)})
+  run_sections([REP], ["hopper"], _settings(tmp_path), "cmd", train=False)
+  readme = (tmp_path / "representation" / "README.md").read_text()
+  assert "seed 0 of `default-cccc`" in readme and "this copy of the baseline" not in readme
+  assert "| hopper | baseline | 2 | 1.0 [1.0, 1.0] |" in readme
+
+
 def test_the_plan_lists_a_stage_2_run_finished_under_a_cached_record_as_finished(tmp_path):
   _folder(tmp_path, "default-aaaa", 3)
   old = {"folder": "default-bbbb", "seed": 1, "trained": "x", "period": _period(0.61)}
