@@ -32,7 +32,7 @@
   - solref 0.01 1: Bullet resolves penetration almost fully each step (ERP 0.9); the
     stiffest MuJoCo contact that stays stable is timeconst >= 2 x timestep (here ~2.4 x), critically
     damped. solimp 0.9 0.95 0.001 (MuJoCo default).
-  - Calibrated for this robot (tools/build_assets/options.py ROBOT_SOLVER, PARITY.md note G):
+  - Calibrated for this robot (tools/build_assets/options.py ROBOT_SOLVER, PARITY.md):
     2 Newton iterations and contact solref 0.01 0.85, which bring the
     random-policy contact fractions of its links within 0.03 of Bullet's.
   - Joint limits: solreflimit 0 -200 (direct form: stiffness 0, damping 200), solimplimit

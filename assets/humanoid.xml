@@ -32,6 +32,9 @@
   - solref 0.01 1: Bullet resolves penetration almost fully each step (ERP 0.9); the
     stiffest MuJoCo contact that stays stable is timeconst >= 2 x timestep (here ~2.4 x), critically
     damped. solimp 0.9 0.95 0.001 (MuJoCo default).
+  - Calibrated for this robot (tools/build_assets/options.py ROBOT_SOLVER, PARITY.md):
+    3 Newton iterations and contact solref 0.01 1, which keep its joint
+    speeds bounded under saturated actions, as Bullet's are (PARITY.md note I).
   - Joint limits: solreflimit 0 -200 (direct form: stiffness 0, damping 200), solimplimit
     0.99 0.999 0.001 (near-hard, so a loaded limit does not creep). Bullet's
     multibody joint limit has no position correction: it only stops a joint from moving further
@@ -58,7 +61,7 @@
   included); text 'feet' = robot.foot_list; numeric 'power', 'initial_z'.
   -->
   <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
-  <option timestep="0.004125" gravity="0 0 -9.8" integrator="Euler" solver="Newton" iterations="1" ls_iterations="4" cone="pyramidal">
+  <option timestep="0.004125" gravity="0 0 -9.8" integrator="Euler" solver="Newton" iterations="3" ls_iterations="4" cone="pyramidal">
     <flag eulerdamp="disable"/>
   </option>
   <default>

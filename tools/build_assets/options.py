@@ -20,13 +20,30 @@ SOLVER_ITERATIONS = 1   # Newton iterations (ls_iterations 4)
 # often); two Newton iterations and a slightly underdamped contact (damping ratio 0.85) bring
 # every link's fraction and alive per step within 0.03 of Bullet's (mean over three episode
 # seeds of about 100 episodes, each engine; the grid that chose it is in PARITY.md note G).
-ROBOT_SOLVER = {"halfcheetah": {"iterations": 2, "solref": (0.01, 0.85)}}
+# The Humanoid (17 motors, 66 self-collision pairs, near-hard joint limits) needs three Newton
+# iterations to stay bounded under saturated actions (PARITY.md note I): with one, a held
+# +-1 action sends some episodes' joints to 1e3-1e10 rad/s within a few steps (rewards down to
+# -1e14; Bullet's stay under 100 rad/s and -26 per step), with two one step in 12800 still does.
+ROBOT_SOLVER = {
+    "halfcheetah": {"iterations": 2, "solref": (0.01, 0.85),
+                    "why": "bring the\nrandom-policy contact fractions of its links within 0.03"
+                           " of Bullet's"},
+    "humanoid": {"iterations": 3,
+                 "why": "keep its joint\nspeeds bounded under saturated actions, as Bullet's"
+                        " are (PARITY.md note I)"},
+}
 
 
 def solver_options(key: str) -> tuple[int, tuple[float, float]]:
   """(Newton iterations, contact solref) of robot ``key``."""
   o = ROBOT_SOLVER.get(key, {})
   return o.get("iterations", SOLVER_ITERATIONS), o.get("solref", CONTACT_SOLREF)
+
+
+def solver_reason(key: str) -> str:
+  """Why robot ``key``'s solver options differ from the defaults ('' where they do not); its
+  line breaks are the asset comment's."""
+  return ROBOT_SOLVER.get(key, {}).get("why", "")
 # Joint limits: Bullet's multibody limit constraint only stops motion further out of range (no
 # position correction: a joint that starts outside its range, like the Ant's ankles at 0, stays
 # there unless pushed back). MuJoCo's "direct" solref (-stiffness, -damping) with stiffness 0

@@ -20,6 +20,7 @@ from tools.build_assets.options import (
   fmt,
   mat_to_quat,
   solver_options,
+  solver_reason,
 )
 
 
@@ -34,11 +35,9 @@ def write_xml(key, pb, src, src_name, bodies, world_sites, excludes, pair_info):
   calibration = ""
   if (iterations, contact_solref) != (SOLVER_ITERATIONS, CONTACT_SOLREF):
     calibration = (
-        "\n  - Calibrated for this robot (tools/build_assets/options.py ROBOT_SOLVER, PARITY.md"
-        " note G):"
+        "\n  - Calibrated for this robot (tools/build_assets/options.py ROBOT_SOLVER, PARITY.md):"
         f"\n    {iterations} Newton iterations and contact solref {fmt(contact_solref)}, which"
-        " bring the"
-        "\n    random-policy contact fractions of its links within 0.03 of Bullet's.")
+        + " " + solver_reason(key).replace("\n", "\n    ") + ".")
   lim = fmt(LIMIT_SOLREF)
   lines = []
   A = lines.append
