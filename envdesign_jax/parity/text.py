@@ -93,7 +93,7 @@ reproduction of it.
 **D. Contact dynamics (engine difference).** Bullet: sequential impulses, 5 iterations, ERP 0.9,
 friction as the product 0.8 x geom friction, 1 mm margin; the port: MuJoCo soft contacts
 (solref 0.01 1, Newton 1 iteration, pyramidal cone; HalfCheetah calibrated to 2 iterations and
-solref 0.01 0.85, note G). One synced step diverges by the "1-step"
+solref 0.01 0.85, note G; Humanoid 3 iterations, note I). One synced step diverges by the "1-step"
 rows, ten steps by the "10-step" rows; resting heights and fall times are in the zero-action rows.
 Random-policy returns: see the rows; HalfCheetah's was -1262 (Bullet) vs -394 (port) before the
 flag fix of note G and is now within 1 %. This report was generated after the fixes of notes A
@@ -215,7 +215,7 @@ Hopper 57 vs 57). What breaks it, traced step by step in both engines:
   falls at 68, after step 8 at 62, 10 at 60, 14 at 59, 21 or 31 at 57 (from before the landing,
   after steps 1, 2 or 5, at 98-103): the landing and Bullet's one-sided contacts of the next
   ~8 steps make the difference.
-- **Humanoid (25 vs 46): the joint-limit model, a real port difference.** The knees' range
+- **Humanoid (25 vs 46; 44 since note I): the joint-limit model, a real port difference.** The knees' range
   ends at -2 deg (-0.0349 rad), so q = 0 is 0.0349 rad beyond it. Bullet pushes a joint back
   into its range when it is at most 0.04 rad beyond: with the robot in the air and one substep
   of zero torque (`bridge.limit_push_speed`, tests/parity/test_limit_rule.py), the joint's speed
@@ -250,4 +250,41 @@ Not changed in the port: Bullet's rule would be a per-substep, state-dependent l
 and the learning results redone; that did not fit this round (issue 11 item 4 stays open for
 it). The assets' comment "Bullet's multibody joint limit has no position correction" holds only
 for violations deeper than 0.04 rad.
+
+**I. The Humanoid under saturated actions: three Newton iterations (port's fault, fixed).** The
+eleventh GPU lease's Humanoid runs with action repeat 2-4 (results/control_frequency/) had test
+episodes of -6.3e6 and training episodes down to -3.9e11, every one while the robot was still
+alive: its joints spun up to 1e3-1e10 rad/s within a few env steps and the electricity and
+progress terms followed. Reproduced on the CPU without an agent: each motor at +-1, the sign
+drawn afresh every 4 env steps (what a tanh actor held under action repeat does), 64 envs from
+the port's resets for 200 agent steps (12800 holds): the worst step's reward -1.9e14, and over
+32 envs x 40 env steps 23 envs past 100 rad/s, 3 non-finite. The original under the same
+actions (32 episodes x 40 env steps, bridge.load_original) keeps every joint under 100 rad/s
+and every step's reward above -26. Toggling the port's two Bullet corrections (link damping,
+the axis-norm pull-back of note F) changed nothing; the Newton solver's iterations did: with
+one iteration per substep (all robots before, from the asset builder's default) the solve of
+this many simultaneous constraints (66 self-collision pairs, 17 robot-floor pairs, 21 near-hard
+joint limits) stops far from its optimum, and the error feeds on itself. Largest joint speed of
+the same 32 x 40 probe (every third env step, MuJoCo's v = |u| qd): 1 iteration 2.3e10 (3 NaN),
+2 iterations 107 rad/s, 4 103, 8 or 50 154 (converged); over 64 x 200 holds two iterations
+still let one step blow up (-2.6e5), three none (worst step -71 over a 4-step hold). Hopper, Walker2D and Ant under the same probe stay
+bounded with one iteration (worst steps -4 to -12). So the Humanoid's asset now has three
+Newton iterations (tools/build_assets/options.py ROBOT_SOLVER), and
+tests/parity/test_saturated_actions.py holds the port's largest joint speed under this policy
+within twice the original's (Bullet 100.0 rad/s, port 101.2; with one iteration it is
+non-finite, which fails the test). Bullet's 100.0 is a clamp, not a coincidence: btMultiBody
+limits every velocity coordinate to +-100 (m_maxCoordinateVelocity); the port does not
+reproduce that clamp (it would change every robot's dynamics wherever a speed passes 100, so
+every table here would be regenerated; left for later). The clamp alone would not do: the
+64 x 200 probe with one iteration and the port's speeds clamped as Bullet's after every substep
+has no non-finite step, but its worst holds still pay -417 to -486 (progress about -300: the
+torso thrown about) with joints pinned at the clamp, against -71 with three iterations. The Humanoid's table above was
+regenerated after the change (`--robot humanoid --out PARITY.md --merge`; the other four are
+unchanged: their assets differ at most in a comment), and moved nearer Bullet on almost every
+row: 10-step joint divergence median 0.745 -> 0.318 rad, torso 0.0271 -> 0.0108 m, zero-action
+rest height error 0.024 -> 0.005 m, random-policy return -33.65 -> -31.63 (Bullet -31.20; Welch
+p 0.026 -> 0.66); the left foot's flag fraction went the other way (0.037 -> 0.050, Bullet
+0.023; bound 0.05) and the fall from q = 0 of note H is at step 44 (was 46). Every Humanoid
+run trained before (the eleventh GPU lease's) ran on the one-iteration physics:
+results/runs_superseded/humanoid/.
 """  # noqa: E501  (PARITY.md's prose, kept line for line)
