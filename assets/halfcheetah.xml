@@ -34,7 +34,7 @@
     damped. solimp 0.9 0.95 0.001 (MuJoCo default).
   - Calibrated for this robot (tools/build_assets/options.py ROBOT_SOLVER, PARITY.md):
     2 Newton iterations and contact solref 0.01 0.85, which bring the
-    random-policy contact fractions of its links within 0.03 of Bullet's.
+    random-policy contact fractions of its links within 0.03 of Bullet's (PARITY.md note G).
   - Joint limits: solreflimit 0 -200 (direct form: stiffness 0, damping 200), solimplimit
     0.99 0.999 0.001 (near-hard, so a loaded limit does not creep). Bullet's
     multibody joint limit has no position correction: it only stops a joint from moving further

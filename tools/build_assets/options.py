@@ -27,7 +27,7 @@ SOLVER_ITERATIONS = 1   # Newton iterations (ls_iterations 4)
 ROBOT_SOLVER = {
     "halfcheetah": {"iterations": 2, "solref": (0.01, 0.85),
                     "why": "bring the\nrandom-policy contact fractions of its links within 0.03"
-                           " of Bullet's"},
+                           " of Bullet's (PARITY.md note G)"},
     "humanoid": {"iterations": 3,
                  "why": "keep its joint\nspeeds bounded under saturated actions, as Bullet's"
                         " are (PARITY.md note I)"},
