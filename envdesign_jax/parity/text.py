@@ -263,12 +263,13 @@ actions (32 episodes x 40 env steps, bridge.load_original) keeps every joint und
 and every step's reward above -26. Toggling the port's two Bullet corrections (link damping,
 the axis-norm pull-back of note F) changed nothing; the Newton solver's iterations did: with
 one iteration per substep (all robots before, from the asset builder's default) the solve of
-this many simultaneous constraints (66 self-collision pairs, 17 robot-floor pairs, 21 near-hard
+this many simultaneous constraints (66 self-collision pairs, 17 robot-floor pairs, 17 near-hard
 joint limits) stops far from its optimum, and the error feeds on itself. Largest joint speed of
 the same 32 x 40 probe (every third env step, MuJoCo's v = |u| qd): 1 iteration 2.3e10 (3 NaN),
 2 iterations 107 rad/s, 4 103, 8 or 50 154 (converged); over 64 x 200 holds two iterations
-still let one step blow up (-2.6e5), three none (worst step -71 over a 4-step hold). Hopper, Walker2D and Ant under the same probe stay
-bounded with one iteration (worst steps -4 to -12). So the Humanoid's asset now has three
+still let one step blow up (-2.6e5), three none (worst step -71 over a 4-step hold). Walker2D
+and Ant under the same probe stay bounded with one iteration (worst holds -11.5 and -8.6;
+Hopper was not probed). So the Humanoid's asset now has three
 Newton iterations (tools/build_assets/options.py ROBOT_SOLVER), and
 tests/parity/test_saturated_actions.py holds the port's largest joint speed under this policy
 within twice the original's (Bullet 100.0 rad/s, port 101.2; with one iteration it is
@@ -278,8 +279,8 @@ reproduce that clamp (it would change every robot's dynamics wherever a speed pa
 every table here would be regenerated; left for later). The clamp alone would not do: the
 64 x 200 probe with one iteration and the port's speeds clamped as Bullet's after every substep
 has no non-finite step, but its worst holds still pay -417 to -486 (progress about -300: the
-torso thrown about) with joints pinned at the clamp, against -71 with three iterations. The Humanoid's table above was
-regenerated after the change (`--robot humanoid --out PARITY.md --merge`; the other four are
+torso thrown about) with joints pinned at the clamp, against -71 with three iterations. The
+Humanoid's table above was regenerated after the change (`--robot humanoid --out PARITY.md --merge`; the other four are
 unchanged: their assets differ at most in a comment), and moved nearer Bullet on almost every
 row: 10-step joint divergence median 0.745 -> 0.318 rad, torso 0.0271 -> 0.0108 m, zero-action
 rest height error 0.024 -> 0.005 m, random-policy return -33.65 -> -31.63 (Bullet -31.20; Welch
