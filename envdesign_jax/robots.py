@@ -8,7 +8,10 @@ power x power_coef and checks against ``torque_limits`` here (as tests/tools/tes
 from __future__ import annotations
 
 import dataclasses
+import functools
+import hashlib
 import os
+import xml.etree.ElementTree as ET
 
 _PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__))
 # The source of the MJCF files: the repository's top-level assets/ (tools/build_assets writes it).
@@ -107,3 +110,27 @@ def get_robot(name: str) -> RobotSpec:
   if not isinstance(name, str) or name.lower() not in ROBOTS:
     raise ValueError(f"unknown robot {name!r}; known robots: {', '.join(sorted(ROBOTS))}")
   return ROBOTS[name.lower()]
+
+
+def mjcf_digest(text: str) -> str:
+  """What a model file says, as 12 hex digits: the sha256 of its canonical XML (C14N 2.0:
+  attributes in order, comments and the whitespace between elements dropped), so that a comment
+  or a re-indent keeps the digest and any changed element or attribute value changes it."""
+  try:
+    canon = ET.canonicalize(text, strip_text=True)
+  except ET.ParseError as e:
+    raise ValueError(f"not a well-formed MJCF file ({e}); its physics digest needs the XML") \
+        from None
+  return hashlib.sha256(canon.encode()).hexdigest()[:12]
+
+
+@functools.cache
+def asset_digest(name: str) -> str | None:
+  """mjcf_digest of the file ``name``'s envs load (assets/<robot>.xml): the physics a run folder
+  records as "asset" (run.folder), so that runs of an asset changed since are told apart. None
+  for a name not in ROBOTS (a run of an env object, labelled by its class: physics unknown)."""
+  if not isinstance(name, str) or name.lower() not in ROBOTS:
+    return None
+  with open(get_robot(name).asset_path) as f:
+    return mjcf_digest(f.read())
+

@@ -20,7 +20,8 @@ from envdesign_jax.run.representation import same_actor
 from envdesign_jax.td3.config import TD3Config
 
 # what must match for a command to write into a folder that holds a run
-IDENTITY_KEYS = ("robot", "td3", "seeds", "env_kwargs", "eval_kwargs", "conditions",
+# ("asset": robots.asset_digest, the physics of assets/<robot>.xml the run was trained on)
+IDENTITY_KEYS = ("robot", "asset", "td3", "seeds", "env_kwargs", "eval_kwargs", "conditions",
                  "curriculum", "representation")
 LOCK = ".lock"
 _MISSING = {"curriculum": {}, "representation": None}       # records before these existed
@@ -44,6 +45,8 @@ def _td3_filled(td3):
 
 
 def _differs(old: dict, record: dict, key: str) -> bool:
+  if key == "asset" and None in (old.get(key), record.get(key)):
+    return False            # a record from before "asset" existed: its physics is not known
   a, b = (norm(r.get(key, _MISSING.get(key))) for r in (old, record))
   if key == "td3":
     a, b = _td3_filled(a), _td3_filled(b)
@@ -78,8 +81,10 @@ def check_identity(run_dir: str, record: dict) -> None:
   if diff:
     shown = "; ".join(f"{k}: folder {norm(old.get(k, _MISSING.get(k)))!r} vs this "
                       f"{norm(record.get(k))!r}" for k in diff[:3])
-    raise ValueError(f"{run_dir} holds a different run (differs in {diff}: {shown}); choose "
-                     "another run folder (--run-dir / --name) or pass resume=False "
+    why = (f" (asset: its runs were trained on another assets/{record.get('robot')}.xml, "
+           "other physics)") if "asset" in diff else ""
+    raise ValueError(f"{run_dir} holds a different run (differs in {diff}: {shown}){why}; "
+                     "choose another run folder (--run-dir / --name) or pass resume=False "
                      "(--no-resume) to replace it")
 
 

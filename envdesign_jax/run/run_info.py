@@ -52,7 +52,7 @@ JAX_CONFIG = ("jax_enable_x64", "jax_default_matmul_precision", "jax_default_prn
               "jax_threefry_partitionable", "jax_platforms", "jax_compilation_cache_dir")
 # the checkout's root: the folder that holds this package (envdesign_jax/run/ -> two up)
 SOURCE_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-_MAX_CHANGES = 20
+MAX_CHANGES = 20
 # vector instruction sets that change how fast XLA's CPU code runs (the /proc/cpuinfo flag names)
 ISA = ("avx512f", "avx512_bf16", "avx512_vnni", "amx_tile", "avx2", "fma", "avx")
 # the commit of the code where it runs from no git checkout: a device machine gets a copy of the
@@ -84,7 +84,7 @@ def git_state(root: str = SOURCE_ROOT) -> dict:
     return none
   changes = [ln[3:] for ln in status.splitlines()
              if ln and (not ln.startswith("??") or ln[3:].startswith("envdesign_jax/"))]
-  out = {"commit": commit, "dirty": bool(changes), "changes": changes[:_MAX_CHANGES],
+  out = {"commit": commit, "dirty": bool(changes), "changes": changes[:MAX_CHANGES],
          "checkout": root}
   given = os.environ.get(COMMIT_ENV)
   if given and not commit.startswith(given):

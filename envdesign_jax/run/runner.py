@@ -36,6 +36,7 @@ import numpy as np
 from jax.experimental import multihost_utils
 
 from envdesign_jax.policy import POLICY_DIR
+from envdesign_jax.robots import asset_digest
 from envdesign_jax.run import run_info
 from envdesign_jax.run.checkpoint import manager, restore_latest, save_checkpoint
 from envdesign_jax.run.conditions import CURRICULUM_PREFIX, condition_params
@@ -141,9 +142,9 @@ def _record(run: _Run, env_kwargs, eval_kwargs, extra, curriculum, representatio
             checkpoint_buffer) -> dict:
   """config.json: what was run (folder.IDENTITY_KEYS) and how."""
   td3 = run.td3
-  return {"robot": run.robot, "td3": run.config.to_dict(), "seeds": run.seeds,
-          "env_kwargs": dict(env_kwargs or {}), "eval_kwargs": dict(eval_kwargs or {}),
-          "conditions": [dict(c) for c in run.conditions],
+  return {"robot": run.robot, "asset": asset_digest(run.robot), "td3": run.config.to_dict(),
+          "seeds": run.seeds, "env_kwargs": dict(env_kwargs or {}),
+          "eval_kwargs": dict(eval_kwargs or {}), "conditions": [dict(c) for c in run.conditions],
           "curriculum": curriculum_specs(curriculum), "representation": representation,
           **(extra or {}),
           "action_repeat": td3.action_repeat, "agent_steps": td3.agent_steps,

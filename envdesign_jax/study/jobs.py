@@ -20,6 +20,7 @@ import os
 import pandas as pd
 
 from envdesign_jax.factors import EnvConfig
+from envdesign_jax.robots import asset_digest
 from envdesign_jax.run import (
   condition_label,
   curriculum_specs,
@@ -74,7 +75,8 @@ class Job:
     """What config.json of a folder holding this job says (folder.IDENTITY_KEYS but the
     conditions), in json form."""
     return norm({
-        "robot": self.robot, "td3": self.config(base).to_dict(), "seeds": list(seeds),
+        "robot": self.robot, "asset": asset_digest(self.robot),
+        "td3": self.config(base).to_dict(), "seeds": list(seeds),
         "env_kwargs": dict(self.static_env), "eval_kwargs": {},
         "curriculum": {}, "representation": self.representation})
 
