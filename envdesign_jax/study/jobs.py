@@ -287,6 +287,12 @@ def scan(out: str, robot: str) -> list[Folder]:
   return sorted([f for f in found if f is not None], key=lambda f: not f.finished)
 
 
+def other_physics(out: str, robot: str) -> list[Folder]:
+  """The run folders of ``robot`` under ``out``/runs trained on another assets/<robot>.xml than
+  the one the envs load now (their "asset", robots.asset_digest): no job is found in them."""
+  return [f for f in scan(out, robot) if f.record.get("asset") not in (None, asset_digest(robot))]
+
+
 def trained_id(path: str) -> str:
   """Which training a run folder holds: when its first call started (run_info.json restarts
   when a run is replaced, not when it resumes); "" without a record or with one unreadable."""

@@ -18,6 +18,7 @@ from __future__ import annotations
 import dataclasses
 import os
 
+from envdesign_jax.robots import asset_digest
 from envdesign_jax.study.estimate import (
   CROSS_TEST_S,
   GpuTimings,
@@ -26,7 +27,15 @@ from envdesign_jax.study.estimate import (
   gpu_timings,
   kind_of,
 )
-from envdesign_jax.study.jobs import Job, group_jobs, locate, read_folder, stage_source, standin_job
+from envdesign_jax.study.jobs import (
+  Job,
+  group_jobs,
+  locate,
+  other_physics,
+  read_folder,
+  stage_source,
+  standin_job,
+)
 from envdesign_jax.study.resolve import peek_finished, read_json, stage_file
 from envdesign_jax.study.runner import _plan, check_conditions
 from envdesign_jax.study.sections import BASELINE, wanted
@@ -210,6 +219,10 @@ def describe(sections, robots, s: Settings, only=None, timings_from: str | None 
       by_folder.setdefault(os.path.basename(located[j].path), []).append(j)
     for folder, jobs in by_folder.items():
       lines.append(f"  finished in {folder}: [{_names(jobs, name_of)}]")
+    if stale := other_physics(s.out, robot):
+      lines.append(f"  not used, trained on another assets/{robot}.xml than today's (asset "
+                   f"{asset_digest(robot)}; move them aside): " + ", ".join(
+                       f"{os.path.basename(f.path)} ({f.record['asset']})" for f in stale))
   lines.append(f"in all: {todo_programs} program(s) to train ({todo_runs} runs), at most "
                f"{waiting_programs} more after their baseline (a stage-2 run is found "
                "finished here only under its section's stages.json; a cut-off one is not looked "

@@ -14,7 +14,8 @@ from envdesign_jax.robots import ROBOTS, asset_digest, get_robot, mjcf_digest
 from envdesign_jax.run.folder import check_identity, identity_diff
 from envdesign_jax.study import SECTIONS
 from envdesign_jax.study.jobs import folder_name, locate, make_job
-from tests.helpers.study_folders import SEEDS, TINY
+from envdesign_jax.study.plan import describe
+from tests.helpers.study_folders import SEEDS, TINY, settings
 from tests.helpers.study_folders import run_folder as _folder
 from tools import stamp_asset_digest
 
@@ -77,8 +78,14 @@ def test_the_study_passes_over_a_finished_run_of_other_physics(tmp_path):
                                                    "asset": "0123456789ab"})
   assert locate(job, str(tmp_path), TINY, SEEDS) is None   # not finished: trains anew,
   assert folder_name([job], TINY, SEEDS) != os.path.basename(stale)     # in another folder
+  plan = describe([SECTIONS["representation"]], ["hopper"], settings(tmp_path))
+  assert "representation:baseline, representation:no contacts]: not started" in plan
+  assert "not used, trained on another assets/hopper.xml" in plan
+  assert "default-0123abcd (0123456789ab)" in plan
   now = _folder(tmp_path, "default-4567cdef", 3, job.record(TINY, SEEDS))
   assert locate(job, str(tmp_path), TINY, SEEDS).path == now
+  assert "finished in default-4567cdef" in describe([SECTIONS["representation"]], ["hopper"],
+                                                    settings(tmp_path))
 
 
 def _git(repo, *args):
