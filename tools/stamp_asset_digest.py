@@ -24,19 +24,22 @@ import sys
 from envdesign_jax.robots import mjcf_digest
 from envdesign_jax.run import run_info
 
+# the repository whose history is read: the one this file is part of
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-def _digest_at(commit: str, robot: str, cache: dict) -> str | None:
+
+def _digest_at(repo: str, commit: str, robot: str, cache: dict) -> str | None:
   if (commit, robot) not in cache:
     try:
-      text = subprocess.run(["git", "show", f"{commit}:assets/{robot}.xml"], check=True,
-                            capture_output=True, text=True).stdout
+      text = subprocess.run(["git", "-C", repo, "show", f"{commit}:assets/{robot}.xml"],
+                            check=True, capture_output=True, text=True).stdout
       cache[commit, robot] = mjcf_digest(text)
-    except subprocess.CalledProcessError:
+    except (OSError, subprocess.CalledProcessError, ValueError):   # no such file, or no XML
       cache[commit, robot] = None
   return cache[commit, robot]
 
 
-def folder_digest(path: str, robot: str, cache: dict) -> tuple[str | None, str]:
+def folder_digest(path: str, robot: str, cache: dict, repo: str = REPO) -> tuple[str | None, str]:
   """(the digest of the asset ``path``'s run was trained on, or None; why not, if None)."""
   info_path = os.path.join(path, "run_info.json")
   if not os.path.isfile(info_path):
@@ -53,9 +56,9 @@ def folder_digest(path: str, robot: str, cache: dict) -> tuple[str | None, str]:
       continue          # a device's tree is its given commit; its HEAD's changes are not it
     if len(changes) >= run_info.MAX_CHANGES or any(ch.startswith("assets/") for ch in changes):
       return None, "a call on a checkout with uncommitted changes to assets/ (or too many listed)"
-  digests = {_digest_at(c, robot, cache) for c in commits}
+  digests = {_digest_at(repo, c, robot, cache) for c in commits}
   if None in digests:
-    return None, "a commit not in this repository"
+    return None, f"no readable assets/{robot}.xml at a commit it names, in {repo}"
   if len(digests) > 1:
     return None, f"its calls ran on different assets ({', '.join(sorted(digests))})"
   return digests.pop(), ""
@@ -65,6 +68,8 @@ def main(argv=None) -> int:
   ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
   ap.add_argument("root", help="folder searched for run folders (config.json + run_info.json)")
   ap.add_argument("--check", action="store_true", help="write nothing; exit 1 if any would be")
+  ap.add_argument("--repo", default=REPO, help="the git repository whose history holds the "
+                  "assets (default: the one this tool is in)")
   args = ap.parse_args(argv)
   if not os.path.isdir(args.root):
     raise SystemExit(f"{args.root!r} is not a folder")
@@ -75,7 +80,7 @@ def main(argv=None) -> int:
       record = json.load(f)
     if not isinstance(record, dict) or "robot" not in record or record.get("asset"):
       continue
-    digest, why = folder_digest(path, record["robot"], cache)
+    digest, why = folder_digest(path, record["robot"], cache, args.repo)
     if digest is None:
       print(f"left as it is: {path} ({why})")
       continue

@@ -88,6 +88,16 @@ def check_identity(run_dir: str, record: dict) -> None:
                      "(--no-resume) to replace it")
 
 
+def write_record(run_dir: str, record: dict, resumed: bool) -> None:
+  """Writes config.json. A resumed run of a folder written before "asset" existed keeps none:
+  its earlier part trained on physics not known, which today's digest would misstate."""
+  old = read_record(run_dir) if resumed else None
+  if old is not None and old.get("asset") is None:
+    record = {k: v for k, v in record.items() if k != "asset"}
+  with open(os.path.join(run_dir, "config.json"), "w") as f:
+    json.dump(record, f, indent=2)
+
+
 def _alive(pid: int) -> bool:
   try:
     os.kill(pid, 0)

@@ -3,7 +3,7 @@
 ``train_run`` trains every seed (and every condition) of a run in one vmapped program, one
 jitted call per evaluation period, and after every segment of ``segment_evals`` periods writes:
 
-    <run_dir>/config.json      what was run (TD3 config, env options, seeds, conditions)
+    <run_dir>/config.json      what was run (TD3 config, env options, seeds, conditions, asset)
     <run_dir>/run_info.json    where and from what: commit, command line, versions, XLA flags,
                                devices; one record per call, a resumed call appends (run_info)
     <run_dir>/curves.csv       tidy: one row per condition, seed and evaluation
@@ -42,7 +42,7 @@ from envdesign_jax.run.checkpoint import manager, restore_latest, save_checkpoin
 from envdesign_jax.run.conditions import CURRICULUM_PREFIX, condition_params
 from envdesign_jax.run.curves import curves_frame, metrics_to_rows, write_curves
 from envdesign_jax.run.export import export_policy
-from envdesign_jax.run.folder import RunFolderLock, check_identity
+from envdesign_jax.run.folder import RunFolderLock, check_identity, write_record
 from envdesign_jax.run.programs import curriculum_specs, env_label, get_program
 from envdesign_jax.run.progress import eta_seconds, format_eta, report
 from envdesign_jax.run.representation import resolve_representation
@@ -361,8 +361,7 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
     if jax.process_index() == 0:
       if restored is None:          # a fresh start: an earlier call's policy/ is not this run's
         shutil.rmtree(os.path.join(run_dir, POLICY_DIR), ignore_errors=True)
-      with open(os.path.join(run_dir, "config.json"), "w") as f:
-        json.dump(record, f, indent=2)
+      write_record(run_dir, record, resumed=restored is not None)
     # fresh whenever nothing was restored (--no-resume, or a folder whose earlier calls left no
     # checkpoint): training restarts at period 0, so the earlier calls' records are not this run's
     run_info.start(run_dir, started, restored[1] if restored is not None else 0,

@@ -38,6 +38,8 @@ import math
 import os
 import statistics
 
+from envdesign_jax.robots import asset_digest
+
 
 @dataclasses.dataclass(frozen=True)
 class Program:
@@ -225,7 +227,8 @@ def _entry(timing: dict, record: dict):
 
 
 def gpu_timings(out: str) -> GpuTimings:
-  """The GPU timings of every run folder under ``<out>/runs`` (a CPU's are left out)."""
+  """The GPU timings of every run folder under ``<out>/runs`` (a CPU's are left out, and so are
+  those of another asset than today's: jobs.other_physics)."""
   t = GpuTimings()
   root = os.path.join(out, "runs")
   for robot in sorted(os.listdir(root)) if os.path.isdir(root) else []:
@@ -234,7 +237,8 @@ def gpu_timings(out: str) -> GpuTimings:
     for name in sorted(os.listdir(os.path.join(root, robot))):
       d = os.path.join(root, robot, name)
       timing, record = _read(os.path.join(d, "timing.json")), _read(os.path.join(d, "config.json"))
-      got = _entry(timing, record) if timing and record else None
+      stale = record and record.get("asset") not in (None, asset_digest(robot))
+      got = _entry(timing, record) if timing and record and not stale else None
       if got is None:
         continue
       us, compile_s, ahead_s, held, kind, device = got

@@ -6,9 +6,10 @@ Jobs that share a static config (robot, static env options, static TD3 fields, r
 train as ONE program (a curriculum is a condition's traced ``curriculum_<factor>``, so curricula
 share the program of the fixed conditions): run.sweep's grouping (group_conditions), one run folder
 per group under ``<out>/runs/<robot>/``, named by the group's static options and a hash of what
-it holds. A job is done when some finished folder there holds it (same TD3 config, seeds and
-options; a pre-trained representation compared by the actor it names, not by where that lay:
-run.representation.same_actor): rerunning trains only what is missing, also in a moved tree.
+it holds. A job is done when some finished folder there holds it (same TD3 config, seeds,
+options and asset: robots.asset_digest; a pre-trained representation compared by the actor it
+names, not by where that lay: run.representation.same_actor): rerunning trains only what is
+missing, also in a moved tree.
 """
 from __future__ import annotations
 

@@ -7,16 +7,21 @@ from __future__ import annotations
 import json
 import os
 import subprocess
+import warnings
 
 import pytest
 
+from envdesign_jax.policy import policy_env
 from envdesign_jax.robots import ROBOTS, asset_digest, get_robot, mjcf_digest
-from envdesign_jax.run.folder import check_identity, identity_diff
-from envdesign_jax.study import SECTIONS
+from envdesign_jax.run.folder import check_identity, identity_diff, write_record
+from envdesign_jax.run.programs import pretrained_representation
+from envdesign_jax.study import SECTIONS, jobs
+from envdesign_jax.study.estimate import gpu_timings
 from envdesign_jax.study.jobs import folder_name, locate, make_job
 from envdesign_jax.study.plan import describe
 from tests.helpers.study_folders import SEEDS, TINY, settings
 from tests.helpers.study_folders import run_folder as _folder
+from tests.study.test_estimate_kinds import _timed
 from tools import stamp_asset_digest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -69,15 +74,31 @@ def test_a_folder_of_other_physics_is_refused_and_one_from_before_the_key_is_not
     check_identity(str(tmp_path), record)
 
 
-def test_the_study_passes_over_a_finished_run_of_other_physics(tmp_path):
+def test_a_resumed_folder_from_before_the_key_is_not_stamped_with_today_s_asset(tmp_path):
+  record = {"robot": "hopper", "asset": asset_digest("hopper"), "seeds": [0]}
+  read = lambda: json.loads((tmp_path / "config.json").read_text())  # noqa: E731
+  (tmp_path / "config.json").write_text(json.dumps({"robot": "hopper", "seeds": [0]}))
+  write_record(str(tmp_path), record, resumed=True)        # its first part's physics unknown
+  assert read() == {"robot": "hopper", "seeds": [0]}
+  write_record(str(tmp_path), record, resumed=False)       # started over: today's asset
+  assert read() == record
+  write_record(str(tmp_path), record, resumed=True)        # and kept on every later call
+  assert read() == record
+
+
+def test_the_study_passes_over_a_finished_run_of_other_physics(tmp_path, monkeypatch):
   ref = next(c for c in SECTIONS["representation"].conditions("hopper", 400)
              if c.name == "baseline")
   job = make_job("hopper", ref, TINY)
   assert job.record(TINY, SEEDS)["asset"] == asset_digest("hopper")
-  stale = _folder(tmp_path, "default-0123abcd", 3, {**job.record(TINY, SEEDS),
-                                                   "asset": "0123456789ab"})
+  _folder(tmp_path, "default-0123abcd", 3, {**job.record(TINY, SEEDS),
+                                           "asset": "0123456789ab"})
   assert locate(job, str(tmp_path), TINY, SEEDS) is None   # not finished: trains anew,
-  assert folder_name([job], TINY, SEEDS) != os.path.basename(stale)     # in another folder
+  name = folder_name([job], TINY, SEEDS)
+  monkeypatch.setattr(jobs, "asset_digest", lambda robot: "0123456789ab")
+  assert job.record(TINY, SEEDS)["asset"] == "0123456789ab"
+  assert folder_name([job], TINY, SEEDS) != name        # another asset: another folder name
+  monkeypatch.undo()
   plan = describe([SECTIONS["representation"]], ["hopper"], settings(tmp_path))
   assert "representation:baseline, representation:no contacts]: not started" in plan
   assert "not used, trained on another assets/hopper.xml" in plan
@@ -86,6 +107,39 @@ def test_the_study_passes_over_a_finished_run_of_other_physics(tmp_path):
   assert locate(job, str(tmp_path), TINY, SEEDS).path == now
   assert "finished in default-4567cdef" in describe([SECTIONS["representation"]], ["hopper"],
                                                     settings(tmp_path))
+
+
+def _stale(folder):
+  """Gives ``folder``'s config.json another asset than today's (the superseded Humanoid's)."""
+  cfg = os.path.join(folder, "config.json")
+  with open(cfg) as f:
+    record = json.load(f)
+  with open(cfg, "w") as f:
+    json.dump({**record, "asset": "ffb65b9c6e2c"}, f)
+
+
+def test_plan_estimates_and_representations_take_no_run_of_another_asset(tmp_path):
+  _timed(tmp_path, "humanoid", "old", 3110.0, 155.0)      # the eleventh lease's, one iteration
+  _timed(tmp_path, "humanoid", "new", 5094.0, 167.0)
+  assert gpu_timings(str(tmp_path)).env_us["humanoid"] == [5094.0, 3110.0]    # no key: both
+  _stale(tmp_path / "runs" / "humanoid" / "old")
+  t = gpu_timings(str(tmp_path))
+  assert t.env_us["humanoid"] == [5094.0]
+  assert t.robot_compile_s == {("humanoid", False): [167.0]}
+  src = str(tmp_path / "runs" / "humanoid" / "old")
+  with pytest.raises(ValueError, match=r"another assets/humanoid.xml \(asset ffb65b9c6e2c"):
+    pretrained_representation(f"{src}:0@2", label="humanoid")
+
+
+def test_a_policy_of_another_asset_is_replayed_with_a_warning():
+  info = {"robot": "hopper", "env_kwargs": {}, "eval_factors": {},
+          "run_config": {"asset": "0123456789ab"}}
+  with pytest.warns(UserWarning, match=r"another assets/hopper.xml \(asset 0123456789ab"):
+    policy_env(info)
+  with warnings.catch_warnings():
+    warnings.simplefilter("error")
+    for run_config in ({"asset": asset_digest("hopper")}, {}):      # today's, or not known
+      policy_env({**info, "run_config": run_config})
 
 
 def _git(repo, *args):
@@ -102,7 +156,7 @@ def _run(root, name, calls, **record):
   return d
 
 
-def test_stamping_reads_each_folder_s_asset_at_its_commit(tmp_path, monkeypatch):
+def test_stamping_reads_each_folder_s_asset_at_its_commit(tmp_path):
   repo = tmp_path / "repo"
   (repo / "assets").mkdir(parents=True)
   _git(repo, "init", "-q")
@@ -125,10 +179,10 @@ def test_stamping_reads_each_folder_s_asset_at_its_commit(tmp_path, monkeypatch)
   gone = _run(runs, "gone", [clean("f" * 40)])
   bare = _run(runs, "bare", None)
   kept = _run(runs, "kept", [clean(shas[0])], asset="given")
-  monkeypatch.chdir(repo)
-  assert stamp_asset_digest.main([str(runs), "--check"]) == 1
+  assert stamp_asset_digest.main([str(runs), "--check"]) == 0      # this checkout lacks them
+  assert stamp_asset_digest.main([str(runs), "--repo", str(repo), "--check"]) == 1
   assert "asset" not in json.loads((a / "config.json").read_text())
-  assert stamp_asset_digest.main([str(runs)]) == 0
+  assert stamp_asset_digest.main([str(runs), "--repo", str(repo)]) == 0
   read = lambda d: json.loads((d / "config.json").read_text())  # noqa: E731
   assert read(a)["asset"] == mjcf_digest(texts[0])
   assert read(b)["asset"] == mjcf_digest(texts[1])          # the device tree's given commit
@@ -136,7 +190,7 @@ def test_stamping_reads_each_folder_s_asset_at_its_commit(tmp_path, monkeypatch)
   for d in (mixed, dirty, many, gone, bare):
     assert "asset" not in read(d), d.name
   assert read(kept)["asset"] == "given"
-  assert stamp_asset_digest.main([str(runs), "--check"]) == 0
+  assert stamp_asset_digest.main([str(runs), "--repo", str(repo), "--check"]) == 0
 
 
 def test_the_committed_runs_record_today_s_physics_and_the_superseded_do_not():

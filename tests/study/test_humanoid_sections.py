@@ -10,6 +10,7 @@ import os
 
 import pytest
 
+from envdesign_jax.robots import asset_digest
 from envdesign_jax.study import SECTIONS, run_sections
 from tests.study.test_sections_run import SEEDS, _check_outputs, _settings
 
@@ -35,4 +36,6 @@ def test_humanoid_s_sections_end_to_end(tmp_path):
     with open(tmp_path / folder / "config.json") as f:
       return json.dumps(json.load(f))
   assert '"joint_positions": true' in config(jp) and "joint_positions" not in config(*ref)
+  # train_run records the physics the runs trained on (tests/run/test_asset_identity.py)
+  assert {json.loads(config(f))["asset"] for f in (jp, *ref)} == {asset_digest("humanoid")}
   assert sorted(set(rep.seed)) == list(SEEDS)

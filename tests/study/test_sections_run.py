@@ -15,6 +15,7 @@ import types
 import pandas as pd
 import pytest
 
+from envdesign_jax.robots import asset_digest
 from envdesign_jax.run import load_policies, run_info
 from envdesign_jax.study import SECTIONS, Settings, run_sections
 from envdesign_jax.study import train as study_train
@@ -275,7 +276,9 @@ def test_torque_limits_with_its_curricula_is_one_program(tmp_path):
   curves, _ = _check_outputs(str(tmp_path), "torque_limits", n)
   assert curves.run_folder.nunique() == 1
   folder = tmp_path / curves.run_folder.iloc[0]
-  conds = json.load(open(folder / "config.json"))["conditions"]
+  record = json.load(open(folder / "config.json"))
+  conds = record["conditions"]
+  assert record["asset"] == asset_digest("hopper")   # the physics it ran (test_asset_identity)
   assert {"curriculum_torque_scale": "linear:1.6:1.0:0.0:200.0"} in conds
   assert {"curriculum_kappa": "linear:1.0:0.0:0.0:200.0"} in conds
   # the cross-test: the five fixed-lambda policies (no curriculum, no kappa condition) each run
