@@ -133,4 +133,3 @@ def asset_digest(name: str) -> str | None:
     return None
   with open(get_robot(name).asset_path) as f:
     return mjcf_digest(f.read())
-
