@@ -21,7 +21,7 @@ import numpy as np
 
 import envdesign_jax.env as env_lib
 from envdesign_jax.factors import with_values
-from envdesign_jax.robots import asset_digest
+from envdesign_jax.robots import other_asset
 from envdesign_jax.td3.networks import Networks
 
 FORMAT = "envdesign_jax.policy/1"
@@ -143,10 +143,9 @@ def policy_env(info: dict, **factors):
   each action for the condition's action_repeat (a run of a held program acted every
   ``repeat`` env steps on an env of action_repeat 1)."""
   kwargs = dict(info["env_kwargs"])
-  trained, now = (info.get("run_config") or {}).get("asset"), asset_digest(info["robot"])
-  if trained not in (None, now):
-    warnings.warn(f"this policy was trained on another assets/{info['robot']}.xml (asset "
-                  f"{trained}; today's {now}): it is replayed on today's physics", stacklevel=2)
+  if why := other_asset(info["robot"], info.get("run_config")):
+    warnings.warn(f"this policy was trained on {why}: it is replayed on today's physics",
+                  stacklevel=2)
   if info.get("action_repeat") and info["action_repeat"] != kwargs.get("action_repeat", 1):
     kwargs["action_repeat"] = int(info["action_repeat"])
   env = env_lib.make(info["robot"], **kwargs)

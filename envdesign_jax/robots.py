@@ -133,3 +133,13 @@ def asset_digest(name: str) -> str | None:
     return None
   with open(get_robot(name).asset_path) as f:
     return mjcf_digest(f.read())
+
+
+def other_asset(robot: str, record: dict | None) -> str | None:
+  """Why the run of ``record`` (its config.json) is of another model file than the one
+  ``robot``'s envs load now, as "another assets/<robot>.xml (asset A; today's B)"; None when it
+  is today's or not known (a record from before "asset", or a robot not in ROBOTS)."""
+  recorded, now = (record or {}).get("asset"), asset_digest(robot)
+  if recorded is None or now is None or recorded == now:
+    return None
+  return f"another assets/{robot}.xml (asset {recorded}; today's {now})"

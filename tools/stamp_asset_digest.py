@@ -41,11 +41,9 @@ def _digest_at(repo: str, commit: str, robot: str, cache: dict) -> str | None:
 
 def folder_digest(path: str, robot: str, cache: dict, repo: str = REPO) -> tuple[str | None, str]:
   """(the digest of the asset ``path``'s run was trained on, or None; why not, if None)."""
-  info_path = os.path.join(path, "run_info.json")
-  if not os.path.isfile(info_path):
+  calls = run_info.read(path)
+  if not calls:
     return None, "no run_info.json"
-  with open(info_path) as f:
-    calls = json.load(f)
   gits = [c.get("git") or {} for c in calls]
   commits = [g.get("given") or g.get("commit") for g in gits]
   if not gits or not all(commits):

@@ -16,7 +16,7 @@ import numpy as np
 
 import envdesign_jax.env as env_lib
 from envdesign_jax import curriculum as curriculum_lib
-from envdesign_jax.robots import asset_digest
+from envdesign_jax.robots import other_asset
 from envdesign_jax.run.checkpoint import manager, restore_checkpoint, restore_latest, verify
 from envdesign_jax.run.conditions import condition_params
 from envdesign_jax.run.representation import relocate, resolve_representation, split_resolved
@@ -96,10 +96,9 @@ def pretrained_representation(canonical: str, env=None, for_env=None, for_config
     if src["robot"] != label:
       raise ValueError(f"representation {canonical}: that run trained {src['robot']}, this run "
                        f"trains {label}; use a run of the same robot")
-    if src.get("asset") not in (None, asset_digest(label)):
-      raise ValueError(f"representation {canonical}: that run trained on another "
-                       f"assets/{label}.xml (asset {src['asset']}; today's {asset_digest(label)}"
-                       "); use a run of today's physics")
+    if why := other_asset(label, src):
+      raise ValueError(f"representation {canonical}: that run trained on {why}; use a run of "
+                       "today's physics")
   td3, agent, record = load_policies(run_dir, step, env)
   if td3.nets.extra_dims or td3.nets.representation is not None:
     raise ValueError(f"representation {canonical}: that run's actor reads "

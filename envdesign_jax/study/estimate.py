@@ -38,7 +38,7 @@ import math
 import os
 import statistics
 
-from envdesign_jax.robots import asset_digest
+from envdesign_jax.robots import other_asset
 
 
 @dataclasses.dataclass(frozen=True)
@@ -237,8 +237,8 @@ def gpu_timings(out: str) -> GpuTimings:
     for name in sorted(os.listdir(os.path.join(root, robot))):
       d = os.path.join(root, robot, name)
       timing, record = _read(os.path.join(d, "timing.json")), _read(os.path.join(d, "config.json"))
-      stale = record and record.get("asset") not in (None, asset_digest(robot))
-      got = _entry(timing, record) if timing and record and not stale else None
+      got = _entry(timing, record) if timing and record and not other_asset(robot, record) \
+          else None
       if got is None:
         continue
       us, compile_s, ahead_s, held, kind, device = got

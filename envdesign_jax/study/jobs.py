@@ -21,7 +21,7 @@ import os
 import pandas as pd
 
 from envdesign_jax.factors import EnvConfig
-from envdesign_jax.robots import asset_digest
+from envdesign_jax.robots import asset_digest, other_asset
 from envdesign_jax.run import (
   condition_label,
   curriculum_specs,
@@ -291,7 +291,7 @@ def scan(out: str, robot: str) -> list[Folder]:
 def other_physics(out: str, robot: str) -> list[Folder]:
   """The run folders of ``robot`` under ``out``/runs trained on another assets/<robot>.xml than
   the one the envs load now (their "asset", robots.asset_digest): no job is found in them."""
-  return [f for f in scan(out, robot) if f.record.get("asset") not in (None, asset_digest(robot))]
+  return [f for f in scan(out, robot) if other_asset(robot, f.record)]
 
 
 def trained_id(path: str) -> str:

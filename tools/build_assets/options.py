@@ -44,6 +44,8 @@ def solver_reason(key: str) -> str:
   """Why robot ``key``'s solver options differ from the defaults ('' where they do not); its
   line breaks are the asset comment's."""
   return ROBOT_SOLVER.get(key, {}).get("why", "")
+
+
 # Joint limits: Bullet's multibody limit constraint only stops motion further out of range (no
 # position correction: a joint that starts outside its range, like the Ant's ankles at 0, stays
 # there unless pushed back). MuJoCo's "direct" solref (-stiffness, -damping) with stiffness 0
