@@ -228,7 +228,7 @@ def _entry(timing: dict, record: dict):
 
 def gpu_timings(out: str) -> GpuTimings:
   """The GPU timings of every run folder under ``<out>/runs`` (a CPU's are left out, and so are
-  those of another asset than today's: jobs.other_physics)."""
+  those of another asset than today's: robots.other_asset)."""
   t = GpuTimings()
   root = os.path.join(out, "runs")
   for robot in sorted(os.listdir(root)) if os.path.isdir(root) else []:

@@ -194,12 +194,13 @@ def test_stamping_reads_each_folder_s_asset_at_its_commit(tmp_path):
 
 
 def test_the_committed_runs_record_today_s_physics_and_the_superseded_do_not():
-  """results/runs/ holds what the sections report (and results/cpu_*/runs/ the CPU stand-ins'):
-  every folder there was trained on the asset the envs load now (tools.stamp_asset_digest gave
-  the older ones theirs, from git); results/runs_superseded/ holds runs of an asset fixed since."""
+  """results/runs/ holds what the sections report (results/cpu_*/runs/ the CPU stand-ins',
+  results/seeds10/runs/ the 10-seed study's): every folder there was trained on the asset the
+  envs load now (tools.stamp_asset_digest gave the older ones theirs, from git);
+  results/runs_superseded/ holds runs of an asset fixed since."""
   seen, res = {}, os.path.join(ROOT, "results")
   tops = [("runs", os.path.join(res, d, "runs")) for d in sorted(os.listdir(res))
-          if d.startswith("cpu_") and os.path.isdir(os.path.join(res, d, "runs"))]
+          if d.startswith(("cpu_", "seeds")) and os.path.isdir(os.path.join(res, d, "runs"))]
   for kind, top in [("runs", os.path.join(res, "runs")), *tops,
                     ("runs_superseded", os.path.join(res, "runs_superseded"))]:
     for robot in sorted(os.listdir(top)):
