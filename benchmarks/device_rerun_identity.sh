@@ -3,6 +3,6 @@
 # Usage: bash benchmarks/device_rerun_identity.sh   (env: SEEDS 5, STEPS 1500, PERIODS 3)
 [ -n "$CPU_TRIAL" ] || source benchmarks/device_setup.sh
 OUT=${OUT:-/tmp/out}; mkdir -p "$OUT"
-python3 -m benchmarks.rerun_identity --seeds "${SEEDS:-5}" --steps "${STEPS:-1500}" \
+PYTHONUNBUFFERED=1 python3 -m benchmarks.rerun_identity --seeds "${SEEDS:-5}" --steps "${STEPS:-1500}" \
   --periods "${PERIODS:-3}" --out "$OUT/rerun_identity.md" > "$OUT/rerun_identity.log" 2>&1
 rc=$?; tail -20 "$OUT/rerun_identity.log"; exit $rc

@@ -55,6 +55,7 @@ def run(robot, n_seeds, steps, periods, hidden, log=print):
   tp, ep, ap = runner.condition_params(env, cfg, None, None)
   keys = jnp.stack([jax.random.PRNGKey(s) for s in range(n_seeds)])
   compile_s = prog.compile(prog.template(keys, tp), tp, ep, ap, keys)
+  log(f"compiled in {compile_s:.1f} s")
 
   def train(state, first, last):
     ms = []
@@ -67,12 +68,15 @@ def run(robot, n_seeds, steps, periods, hidden, log=print):
   s_a, m_a = train(prog.init(keys, tp), 0, periods + 1)
   log(f"first run: {time.perf_counter() - t:.1f} s")
   s_b, m_b = train(prog.init(keys, tp), 0, periods + 1)
+  log(f"rerun: final agent state, leaves differing and max diff {_differs(s_a.agent, s_b.agent)}")
   half = (periods + 1) // 2
   s_c, m_c = train(prog.init(keys, tp), 0, half)
   host = jax.device_get(s_c)                       # a checkpoint's round trip
   s_c = jax.tree_util.tree_map(lambda x, ref: jax.device_put(x, ref.sharding), host, s_c)
   s_c, m_c2 = train(s_c, half, periods + 1)
   m_c += m_c2
+  log(f"resumed: final agent state, leaves differing and max diff "
+      f"{_differs(s_a.agent, s_c.agent)}")
   rows = []
   for i in range(periods + 1):
     rows.append((i, *_differs(m_a[i], m_b[i]), *_differs(m_a[i], m_c[i])))
