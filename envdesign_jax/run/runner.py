@@ -17,8 +17,8 @@ jitted call per evaluation period, and after every segment of ``segment_evals`` 
     <run_dir>/timing.json      compile and run wall times, steps/s, and the machine's CPU
                                shares while training (busy / idle / steal: run_info.cpu_shares)
 
-A call on a folder with a checkpoint of the same run continues from it; the result equals an
-uninterrupted run exactly (same compiled functions, same state, same keys).
+A call on a folder with a checkpoint of the same run continues from it; on a CPU the result
+equals an uninterrupted run exactly (same programs, state, keys; GPU: benchmarks/rerun_identity).
 """
 from __future__ import annotations
 
