@@ -135,6 +135,16 @@ def asset_digest(name: str) -> str | None:
     return mjcf_digest(f.read())
 
 
+def env_asset(env) -> str | None:
+  """asset_digest of a run's env: a robot name's, or an envdesign_jax env object's by its
+  RobotSpec (a wrapper that passes attributes through, as brax's do, included); None for another
+  env object (a toy, or one of the user's: its physics not known here)."""
+  if isinstance(env, str):
+    return asset_digest(env)
+  spec = getattr(env, "spec", None)
+  return asset_digest(spec.name) if isinstance(spec, RobotSpec) else None
+
+
 def other_asset(robot: str, record: dict | None) -> str | None:
   """Why the run of ``record`` (its config.json) is of another model file than the one
   ``robot``'s envs load now, as "another assets/<robot>.xml (asset A; today's B)"; None when it

@@ -36,7 +36,7 @@ import numpy as np
 from jax.experimental import multihost_utils
 
 from envdesign_jax.policy import POLICY_DIR
-from envdesign_jax.robots import asset_digest
+from envdesign_jax.robots import env_asset
 from envdesign_jax.run import run_info
 from envdesign_jax.run.checkpoint import manager, restore_latest, save_checkpoint
 from envdesign_jax.run.conditions import CURRICULUM_PREFIX, condition_params
@@ -138,11 +138,11 @@ def program_inputs(env, config: TD3Config, seeds, env_kwargs, eval_kwargs, condi
   return conditions, seeds, representation, env_obj, prog, params, n_pad, keys
 
 
-def _record(run: _Run, env_kwargs, eval_kwargs, extra, curriculum, representation,
+def _record(run: _Run, env_obj, env_kwargs, eval_kwargs, extra, curriculum, representation,
             checkpoint_buffer) -> dict:
   """config.json: what was run (folder.IDENTITY_KEYS) and how."""
   td3 = run.td3
-  return {"robot": run.robot, "asset": asset_digest(run.robot), "td3": run.config.to_dict(),
+  return {"robot": run.robot, "asset": env_asset(env_obj), "td3": run.config.to_dict(),
           "seeds": run.seeds, "env_kwargs": dict(env_kwargs or {}),
           "eval_kwargs": dict(eval_kwargs or {}), "conditions": [dict(c) for c in run.conditions],
           "curriculum": curriculum_specs(curriculum), "representation": representation,
@@ -336,8 +336,8 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
              log or (lambda *_: None), progress_fn)
   prog.check_memory(prog.template(keys, run.train_params))    # before any folder is made
   os.makedirs(run_dir, exist_ok=True)
-  record = _record(run, env_kwargs, eval_kwargs, record_extra, curriculum, representation,
-                   checkpoint_buffer)
+  record = _record(run, env_obj, env_kwargs, eval_kwargs, record_extra, curriculum,
+                   representation, checkpoint_buffer)
   lock = RunFolderLock(run_dir).acquire()          # refuses a second writer
   mngr = None
   try:

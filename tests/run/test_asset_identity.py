@@ -12,7 +12,7 @@ import warnings
 import pytest
 
 from envdesign_jax.policy import policy_env
-from envdesign_jax.robots import ROBOTS, asset_digest, get_robot, mjcf_digest
+from envdesign_jax.robots import ROBOTS, asset_digest, env_asset, get_robot, mjcf_digest
 from envdesign_jax.run.folder import check_identity, identity_diff, write_record
 from envdesign_jax.run.programs import pretrained_representation
 from envdesign_jax.study import SECTIONS, jobs
@@ -21,6 +21,7 @@ from envdesign_jax.study.jobs import folder_name, locate, make_job
 from envdesign_jax.study.plan import describe
 from tests.helpers.study_folders import SEEDS, TINY, settings
 from tests.helpers.study_folders import run_folder as _folder
+from tests.helpers.toy_envs import make_toy
 from tests.study.test_estimate_kinds import _timed
 from tools import stamp_asset_digest
 
@@ -62,6 +63,19 @@ def test_the_digest_of_a_robot_is_that_of_the_file_its_envs_load():
   assert asset_digest("MyEnv") is None            # an env object's label: physics not known
   with pytest.raises(ValueError, match="well-formed"):
     mjcf_digest("<mujoco><worldbody></mujoco>")
+
+
+def test_an_env_object_s_asset_is_its_robot_s_and_a_toy_s_is_not_known():
+  """train_run records env_asset of the env it built or was given (test_sections_run checks the
+  record of a run by robot name, whose env object goes through the same call)."""
+  from brax.envs.wrappers.training import EpisodeWrapper
+
+  import envdesign_jax
+  env = envdesign_jax.make("walker2d", kappa=0.3)
+  assert env_asset(env) == env_asset("walker2d") == asset_digest("walker2d")
+  assert env_asset(EpisodeWrapper(env, 1000, 1)) == asset_digest("walker2d")
+  assert env_asset(envdesign_jax.make("humanoid")) != env_asset(env)
+  assert env_asset(make_toy("point_mass")) is None and env_asset("MyEnv") is None
 
 
 def test_a_folder_of_other_physics_is_refused_and_one_from_before_the_key_is_not(tmp_path):
