@@ -20,9 +20,13 @@ from envdesign_jax.run.representation import same_actor
 from envdesign_jax.td3.config import TD3Config
 
 # what must match for a command to write into a folder that holds a run
-# ("asset": robots.asset_digest, the physics of assets/<robot>.xml the run was trained on)
-IDENTITY_KEYS = ("robot", "asset", "td3", "seeds", "env_kwargs", "eval_kwargs", "conditions",
-                 "curriculum", "representation")
+# ("asset": robots.asset_digest, the physics of assets/<robot>.xml the run was trained on;
+# "env": run.programs.env_identity, the EnvConfig and EnvParams of an env object's run)
+IDENTITY_KEYS = ("robot", "asset", "env", "td3", "seeds", "env_kwargs", "eval_kwargs",
+                 "conditions", "curriculum", "representation")
+# keys whose absence means "not known" (a record from before they existed, or a run they do not
+# describe), never a difference
+_KNOWN_IF_GIVEN = ("asset", "env")
 LOCK = ".lock"
 _MISSING = {"curriculum": {}, "representation": None}       # records before these existed
 
@@ -45,13 +49,22 @@ def _td3_filled(td3):
 
 
 def _differs(old: dict, record: dict, key: str) -> bool:
-  if key == "asset" and None in (old.get(key), record.get(key)):
-    return False            # a record from before "asset" existed: its physics is not known
+  if key in _KNOWN_IF_GIVEN and None in (old.get(key), record.get(key)):
+    return False            # e.g. a record from before "asset" existed: its physics not known
   a, b = (norm(r.get(key, _MISSING.get(key))) for r in (old, record))
   if key == "td3":
     a, b = _td3_filled(a), _td3_filled(b)
   # a representation by the actor it names, wherever its folder lay (run.representation)
   return not same_actor(a, b) if key == "representation" else a != b
+
+
+def _env_diff(old: dict, new: dict) -> str:
+  """The fields in which two records' "env" differ, as "params.kappa folder 0.5 vs this 0.3"."""
+  a, b = norm(old), norm(new)
+  out = [f"{part}.{k} folder {a.get(part, {}).get(k)!r} vs this {b.get(part, {}).get(k)!r}"
+         for part in ("config", "params") for k in sorted({**a.get(part, {}), **b.get(part, {})})
+         if a.get(part, {}).get(k) != b.get(part, {}).get(k)]
+  return "; ".join(out) or "its fields"
 
 
 def identity_diff(old: dict, record: dict) -> list[str]:
@@ -79,8 +92,9 @@ def check_identity(run_dir: str, record: dict) -> None:
     return
   diff = identity_diff(old, record)
   if diff:
-    shown = "; ".join(f"{k}: folder {norm(old.get(k, _MISSING.get(k)))!r} vs this "
-                      f"{norm(record.get(k))!r}" for k in diff[:3])
+    shown = "; ".join(f"env: an env object made otherwise, {_env_diff(old[k], record[k])}"
+                      if k == "env" else f"{k}: folder {norm(old.get(k, _MISSING.get(k)))!r} "
+                      f"vs this {norm(record.get(k))!r}" for k in diff[:3])
     why = (f" (asset: its runs were trained on another assets/{record.get('robot')}.xml, "
            "other physics)") if "asset" in diff else ""
     raise ValueError(f"{run_dir} holds a different run (differs in {diff}: {shown}){why}; "
@@ -89,11 +103,12 @@ def check_identity(run_dir: str, record: dict) -> None:
 
 
 def write_record(run_dir: str, record: dict, resumed: bool) -> None:
-  """Writes config.json. A resumed run of a folder written before "asset" existed keeps none:
-  its earlier part trained on physics not known, which today's digest would misstate."""
+  """Writes config.json. A resumed run of a folder written before "asset" (or "env") existed
+  keeps none: its earlier part trained on physics not known, which today's would misstate."""
   old = read_record(run_dir) if resumed else None
-  if old is not None and old.get("asset") is None:
-    record = {k: v for k, v in record.items() if k != "asset"}
+  if old is not None:
+    record = {k: v for k, v in record.items()
+              if not (k in _KNOWN_IF_GIVEN and old.get(k) is None and v is not None)}
   with open(os.path.join(run_dir, "config.json"), "w") as f:
     json.dump(record, f, indent=2)
 

@@ -7,6 +7,7 @@ run's policies, whose program comes from the same cache.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 
@@ -16,6 +17,7 @@ import numpy as np
 
 import envdesign_jax.env as env_lib
 from envdesign_jax import curriculum as curriculum_lib
+from envdesign_jax.factors import EnvConfig, EnvParams
 from envdesign_jax.robots import other_asset
 from envdesign_jax.run.checkpoint import manager, restore_checkpoint, restore_latest, verify
 from envdesign_jax.run.conditions import condition_params
@@ -34,6 +36,22 @@ def make_env(robot: str, env_kwargs: dict | None = None):
 def env_label(env) -> str:
   """A run's robot: the robot name, or for an env object its class name."""
   return env if isinstance(env, str) else type(env).__name__
+
+
+def env_identity(env) -> dict | None:
+  """config.json's "env": what an envdesign_jax env object was made with, its EnvConfig and
+  EnvParams (read through wrappers that pass attributes on, as brax's do; params to 7
+  significant digits, float32's), so that a run of an env object is told apart from one of
+  another as a run by robot name is by its env_kwargs. None for a robot name (the name and
+  env_kwargs say it) and for an env object of another kind (a toy, a user's: not known here)."""
+  config, params = getattr(env, "config", None), getattr(env, "params", None)
+  if isinstance(env, str) or not (isinstance(config, EnvConfig)
+                                  and isinstance(params, EnvParams)):
+    return None
+  def digits(v):
+    return np.vectorize(lambda x: float(f"{x:.7g}"), otypes=[float])(np.asarray(v)).tolist()
+  return {"config": dataclasses.asdict(config),
+          "params": {f.name: digits(getattr(params, f.name)) for f in dataclasses.fields(params)}}
 
 
 def curriculum_specs(curriculum: dict | None) -> dict:

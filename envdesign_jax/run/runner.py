@@ -43,7 +43,7 @@ from envdesign_jax.run.conditions import CURRICULUM_PREFIX, condition_params
 from envdesign_jax.run.curves import curves_frame, metrics_to_rows, write_curves
 from envdesign_jax.run.export import export_policy
 from envdesign_jax.run.folder import RunFolderLock, check_identity, write_record
-from envdesign_jax.run.programs import curriculum_specs, env_label, get_program
+from envdesign_jax.run.programs import curriculum_specs, env_identity, env_label, get_program
 from envdesign_jax.run.progress import eta_seconds, format_eta, report
 from envdesign_jax.run.representation import resolve_representation
 from envdesign_jax.run.sharding import BatchedProgram, fetch
@@ -138,12 +138,12 @@ def program_inputs(env, config: TD3Config, seeds, env_kwargs, eval_kwargs, condi
   return conditions, seeds, representation, env_obj, prog, params, n_pad, keys
 
 
-def _record(run: _Run, env_obj, env_kwargs, eval_kwargs, extra, curriculum, representation,
+def _record(run: _Run, env, env_kwargs, eval_kwargs, extra, curriculum, representation,
             checkpoint_buffer) -> dict:
   """config.json: what was run (folder.IDENTITY_KEYS) and how."""
   td3 = run.td3
-  return {"robot": run.robot, "asset": env_asset(env_obj), "td3": run.config.to_dict(),
-          "seeds": run.seeds, "env_kwargs": dict(env_kwargs or {}),
+  return {"robot": run.robot, "asset": env_asset(env), "env": env_identity(env),
+          "td3": run.config.to_dict(), "seeds": run.seeds, "env_kwargs": dict(env_kwargs or {}),
           "eval_kwargs": dict(eval_kwargs or {}), "conditions": [dict(c) for c in run.conditions],
           "curriculum": curriculum_specs(curriculum), "representation": representation,
           **(extra or {}),
@@ -336,7 +336,7 @@ def train_run(env, config: TD3Config, seeds: Sequence[int] = (0,),
              log or (lambda *_: None), progress_fn)
   prog.check_memory(prog.template(keys, run.train_params))    # before any folder is made
   os.makedirs(run_dir, exist_ok=True)
-  record = _record(run, env_obj, env_kwargs, eval_kwargs, record_extra, curriculum,
+  record = _record(run, env, env_kwargs, eval_kwargs, record_extra, curriculum,
                    representation, checkpoint_buffer)
   lock = RunFolderLock(run_dir).acquire()          # refuses a second writer
   mngr = None
