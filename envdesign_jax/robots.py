@@ -148,7 +148,12 @@ def env_asset(env) -> str | None:
 def other_asset(robot: str, record: dict | None) -> str | None:
   """Why the run of ``record`` (its config.json) is of another model file than the one
   ``robot``'s envs load now, as "another assets/<robot>.xml (asset A; today's B)"; None when it
-  is today's or not known (a record from before "asset", or a robot not in ROBOTS)."""
+  is today's or not known (a record from before "asset", or a robot not in ROBOTS). A run of
+  an env object (``robot`` its class name) is of the robot its "env" names
+  (run.programs.env_identity)."""
+  env = (record or {}).get("env")
+  if robot not in ROBOTS and isinstance(env, dict):
+    robot = env.get("config", {}).get("robot", robot)
   recorded, now = (record or {}).get("asset"), asset_digest(robot)
   if recorded is None or now is None or recorded == now:
     return None

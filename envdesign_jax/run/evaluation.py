@@ -13,7 +13,7 @@ import pandas as pd
 from envdesign_jax import policy as policy_lib
 from envdesign_jax.run.conditions import condition_label, condition_params
 from envdesign_jax.run.export import stale_export
-from envdesign_jax.run.programs import load_policies, make_env
+from envdesign_jax.run.programs import check_env, load_policies, make_env
 from envdesign_jax.td3 import TD3Config, run_episodes
 from envdesign_jax.td3.repeat import condition_repeat, eval_env_steps
 
@@ -30,6 +30,7 @@ def _policies(run_dir: str, step: int | None, env, factors: dict):
     print(f"note: {why}; evaluating the latest checkpoint instead")
   if exported and not why:
     nets, actor, info = policy_lib.load_policies(run_dir)
+    check_env(run_dir, info["run_config"], env)
     env = env if env is not None else make_env(info["robot"], info["env_kwargs"])
     values = [{**c["eval_factors"], **factors} for c in info["conditions"]]   # all test factors
     _, eval_params, _ = condition_params(env, TD3Config.from_dict(info["run_config"]["td3"]),

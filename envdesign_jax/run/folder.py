@@ -58,12 +58,14 @@ def _differs(old: dict, record: dict, key: str) -> bool:
   return not same_actor(a, b) if key == "representation" else a != b
 
 
-def _env_diff(old: dict, new: dict) -> str:
-  """The fields in which two records' "env" differ, as "params.kappa folder 0.5 vs this 0.3"."""
+def env_diff(old: dict, new: dict) -> str:
+  """The fields in which two records' "env" (run.programs.env_identity) differ, as
+  "params.kappa folder 0.5 vs this 0.3"."""
   a, b = norm(old), norm(new)
-  out = [f"{part}.{k} folder {a.get(part, {}).get(k)!r} vs this {b.get(part, {}).get(k)!r}"
-         for part in ("config", "params") for k in sorted({**a.get(part, {}), **b.get(part, {})})
-         if a.get(part, {}).get(k) != b.get(part, {}).get(k)]
+  parts = {p: ({**(a.get(p) or {}), **(b.get(p) or {})}) for p in {**a, **b}}
+  out = [f"{p}.{k} folder {(a.get(p) or {}).get(k)!r} vs this {(b.get(p) or {}).get(k)!r}"
+         for p in sorted(parts) for k in sorted(parts[p])
+         if (a.get(p) or {}).get(k) != (b.get(p) or {}).get(k)]
   return "; ".join(out) or "its fields"
 
 
@@ -92,10 +94,11 @@ def check_identity(run_dir: str, record: dict) -> None:
     return
   diff = identity_diff(old, record)
   if diff:
-    shown = "; ".join(f"env: an env object made otherwise, {_env_diff(old[k], record[k])}"
+    shown = "; ".join(f"env: an env object made otherwise, {env_diff(old[k], record[k])}"
                       if k == "env" else f"{k}: folder {norm(old.get(k, _MISSING.get(k)))!r} "
                       f"vs this {norm(record.get(k))!r}" for k in diff[:3])
-    why = (f" (asset: its runs were trained on another assets/{record.get('robot')}.xml, "
+    robot = (record.get("env") or {}).get("config", {}).get("robot", record.get("robot"))
+    why = (f" (asset: its runs were trained on another assets/{robot}.xml, "
            "other physics)") if "asset" in diff else ""
     raise ValueError(f"{run_dir} holds a different run (differs in {diff}: {shown}){why}; "
                      "choose another run folder (--run-dir / --name) or pass resume=False "

@@ -21,6 +21,7 @@ from envdesign_jax.factors import EnvConfig, EnvParams
 from envdesign_jax.robots import other_asset
 from envdesign_jax.run.checkpoint import manager, restore_checkpoint, restore_latest, verify
 from envdesign_jax.run.conditions import condition_params
+from envdesign_jax.run.folder import env_diff, norm
 from envdesign_jax.run.representation import relocate, resolve_representation, split_resolved
 from envdesign_jax.run.sharding import BatchedProgram
 from envdesign_jax.td3 import TD3, TD3Config, frozen_representation
@@ -39,19 +40,36 @@ def env_label(env) -> str:
 
 
 def env_identity(env) -> dict | None:
-  """config.json's "env": what an envdesign_jax env object was made with, its EnvConfig and
-  EnvParams (read through wrappers that pass attributes on, as brax's do; params to 7
-  significant digits, float32's), so that a run of an env object is told apart from one of
-  another as a run by robot name is by its env_kwargs. None for a robot name (the name and
+  """config.json's "env": what an envdesign_jax env object was made with, so that a run of an
+  env object is told apart from one of another as a run by robot name is by its env_kwargs:
+  its EnvConfig, and the EnvParams the program starts from (``default_params``), each to the
+  shortest text that reads back as the same float32. Through a wrapper (brax's pass the
+  attributes on) also "outer": the wrapper's class and the episode_length and action_repeat
+  that TD3 reads off it, which a wrapper may set otherwise. None for a robot name (the name and
   env_kwargs say it) and for an env object of another kind (a toy, a user's: not known here)."""
-  config, params = getattr(env, "config", None), getattr(env, "params", None)
+  config, params = getattr(env, "config", None), getattr(env, "default_params", None)
   if isinstance(env, str) or not (isinstance(config, EnvConfig)
                                   and isinstance(params, EnvParams)):
     return None
-  def digits(v):
-    return np.vectorize(lambda x: float(f"{x:.7g}"), otypes=[float])(np.asarray(v)).tolist()
-  return {"config": dataclasses.asdict(config),
-          "params": {f.name: digits(getattr(params, f.name)) for f in dataclasses.fields(params)}}
+  def f32(v):
+    return np.vectorize(lambda x: float(str(np.float32(x))), otypes=[float])(v).tolist()
+  out = {"config": dataclasses.asdict(config),
+         "params": {f.name: f32(getattr(params, f.name)) for f in dataclasses.fields(params)}}
+  if not isinstance(env, env_lib.LocomotionEnv):
+    out["outer"] = {"class": type(env).__name__, "episode_length": int(env.episode_length),
+                    "action_repeat": int(env.action_repeat)}
+  return out
+
+
+def check_env(run_dir: str, record: dict, env) -> None:
+  """Refuses ``env`` (an env object given for the run of ``record``, its config.json) when the
+  run recorded another (its "env", env_identity), naming the fields; passes when either is not
+  known (no env given, a record from before "env", a toy)."""
+  mine, theirs = env_identity(env), record.get("env")
+  if mine is not None and theirs is not None and norm(mine) != norm(theirs):
+    raise ValueError(f"{run_dir} trained on an env object made otherwise "
+                     f"({env_diff(theirs, mine)}); pass the env it trained on, and test "
+                     "factors as keyword arguments")
 
 
 def curriculum_specs(curriculum: dict | None) -> dict:
@@ -141,6 +159,7 @@ def load_policies(run_dir: str, step: int | None = None, env=None):
   (run.representation.relocate)."""
   with open(os.path.join(run_dir, "config.json")) as f:
     record = json.load(f)
+  check_env(run_dir, record, env)
   config = TD3Config.from_dict(record["td3"])
   rep = record.get("representation")
   env, prog = get_program(record["robot"] if env is None else env,

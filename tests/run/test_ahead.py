@@ -42,7 +42,8 @@ def test_a_run_compiled_ahead_trains_as_one_that_compiled_itself(tmp_path):
   ref = train_run(env, cfg, run_dir=str(tmp_path / "own"), **RUN_KW)
   assert _timing(tmp_path / "own")["compile_s"] > 0
   with open(tmp_path / "own" / "config.json") as f:
-    assert json.load(f)["asset"] is None           # a toy env object: physics not known
+    own = json.load(f)
+  assert (own["asset"], own["env"]) == (None, None)    # a toy env object: physics not known
   _forget(cfg)
   # other values of the traced factors than the run's, one left out (its default): the same
   # program (study.train.stage2_ahead compiles a phase program with a stand-in period so, and a
