@@ -38,8 +38,12 @@ def main(argv=None) -> int:
   a = build_parser().parse_args(argv)
   overrides = {f.name: getattr(a, f.name) for f in dataclasses.fields(EnvParams)
                if getattr(a, f.name) is not None}
-  df = evaluate_run(a.run_dir, n_episodes=a.episodes, seed=a.seed, per_episode=a.per_episode,
-                    **overrides)
+  try:
+    df = evaluate_run(a.run_dir, n_episodes=a.episodes, seed=a.seed,
+                      per_episode=a.per_episode, **overrides)
+  except ValueError as e:                # a bad factor, not a run folder: one line, as train's
+    print(f"error: {e}", file=sys.stderr)
+    return 2
   print(df.to_string(index=False))
   if a.out:
     df.to_csv(a.out, index=False)

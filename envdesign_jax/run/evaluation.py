@@ -24,6 +24,9 @@ def _policies(run_dir: str, step: int | None, env, factors: dict):
   the checkpoint (run.programs.load_policies); a policy/ older than the latest checkpoint
   (run.export.stale_export) is skipped with a note. ``factors`` override every condition's
   test-env factors."""
+  if not os.path.isfile(os.path.join(run_dir, "config.json")):
+    raise ValueError(f"{run_dir!r} is not a run folder (no config.json there): pass a folder "
+                     "that train_run or python -m envdesign_jax.train wrote")
   exported = step is None and os.path.isdir(os.path.join(run_dir, policy_lib.POLICY_DIR))
   why = stale_export(run_dir) if exported else None
   if why:

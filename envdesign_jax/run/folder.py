@@ -58,15 +58,38 @@ def _differs(old: dict, record: dict, key: str) -> bool:
   return not same_actor(a, b) if key == "representation" else a != b
 
 
+_UNSET = object()
+
+
+def field_diff(old, new, prefix: str = "") -> list[str]:
+  """Where two json values differ, field by field into dicts: ["td3.hidden_sizes folder
+  [256, 256] vs this [32, 32]", ...] (one entry for values that are not both dicts)."""
+  if isinstance(old, dict) and isinstance(new, dict):
+    return [d for k in sorted({**old, **new}, key=str)
+            for d in field_diff(old.get(k, _UNSET), new.get(k, _UNSET),
+                                f"{prefix}.{k}" if prefix else str(k))]
+  if old == new:
+    return []
+  return [f"{prefix} folder {'not set' if old is _UNSET else repr(old)} vs this "
+          f"{'not set' if new is _UNSET else repr(new)}"]
+
+
 def env_diff(old: dict, new: dict) -> str:
   """The fields in which two records' "env" (run.programs.env_identity) differ, as
   "params.kappa folder 0.5 vs this 0.3"."""
-  a, b = norm(old), norm(new)
-  parts = {p: ({**(a.get(p) or {}), **(b.get(p) or {})}) for p in {**a, **b}}
-  out = [f"{p}.{k} folder {(a.get(p) or {}).get(k)!r} vs this {(b.get(p) or {}).get(k)!r}"
-         for p in sorted(parts) for k in sorted(parts[p])
-         if (a.get(p) or {}).get(k) != (b.get(p) or {}).get(k)]
-  return "; ".join(out) or "its fields"
+  return "; ".join(field_diff(norm(old), norm(new))) or "its fields"
+
+
+def _shown(key: str, old: dict, record: dict) -> str:
+  """How check_identity names a differing IDENTITY_KEY: its differing fields for a dict."""
+  a, b = norm(old.get(key, _MISSING.get(key))), norm(record.get(key))
+  if key == "env":
+    return f"env: an env object made otherwise, {env_diff(a, b)}"
+  if key == "td3":
+    a, b = _td3_filled(a), _td3_filled(b)
+  if isinstance(a, dict) and isinstance(b, dict):
+    return "; ".join(field_diff(a, b, key))
+  return f"{key}: folder {a!r} vs this {b!r}"
 
 
 def identity_diff(old: dict, record: dict) -> list[str]:
@@ -94,9 +117,7 @@ def check_identity(run_dir: str, record: dict) -> None:
     return
   diff = identity_diff(old, record)
   if diff:
-    shown = "; ".join(f"env: an env object made otherwise, {env_diff(old[k], record[k])}"
-                      if k == "env" else f"{k}: folder {norm(old.get(k, _MISSING.get(k)))!r} "
-                      f"vs this {norm(record.get(k))!r}" for k in diff[:3])
+    shown = "; ".join(_shown(k, old, record) for k in diff[:3])
     robot = (record.get("env") or {}).get("config", {}).get("robot", record.get("robot"))
     why = (f" (asset: its runs were trained on another assets/{robot}.xml, "
            "other physics)") if "asset" in diff else ""

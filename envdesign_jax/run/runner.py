@@ -106,6 +106,8 @@ class _Run:
 def _check_args(segment_evals, seeds, curriculum, conditions, env_kwargs) -> list[int]:
   if segment_evals < 1:
     raise ValueError(f"segment_evals must be >= 1, got {segment_evals}")
+  if isinstance(seeds, (int, str)) or not hasattr(seeds, "__iter__"):
+    raise ValueError(f"seeds must be a sequence of ints (e.g. range(2)), got {seeds!r}")
   seeds = [int(s) for s in seeds]
   if not seeds or len(set(seeds)) != len(seeds):
     raise ValueError(f"seeds must be distinct and at least one, got {seeds}")
@@ -113,8 +115,7 @@ def _check_args(segment_evals, seeds, curriculum, conditions, env_kwargs) -> lis
   clash = set(curriculum or {}) & (set_here | set(env_kwargs or {}))
   if clash:
     raise ValueError(f"factor(s) {sorted(clash)} are both scheduled by the curriculum and set by "
-                     "a condition or env option; the schedule would override them in training: "
-                     "set each factor one way")
+                     "a condition or env option (the schedule would override it): set each one way")
   return seeds
 
 

@@ -82,12 +82,25 @@ def build_parser() -> argparse.ArgumentParser:
   return p
 
 
+def _args_text(v) -> str:
+  return ",".join(map(str, v)) if isinstance(v, tuple) else str(v)
+
+
 def settings_from_args(args, log=print) -> Settings:
   preset = PRESETS[args.preset]
   over = {"total_steps": args.budget, "eval_every": args.eval_every,
           "eval_episodes": args.eval_episodes, "start_steps": args.start_steps,
           "hidden_sizes": tuple(int(x) for x in args.hidden.split(",")) if args.hidden else None}
-  config = dataclasses.replace(preset.config, **{k: v for k, v in over.items() if v is not None})
+  given = {k: v for k, v in over.items() if v is not None}
+  try:
+    config = dataclasses.replace(preset.config, **given)
+  except ValueError as e:          # e.g. --budget below the preset's start_steps
+    flags = {"total_steps": "--budget", "hidden_sizes": "--hidden"}
+    said = ", ".join(f"{flags.get(k, '--' + k.replace('_', '-'))} {_args_text(v)}"
+                     for k, v in given.items()) or "no option"
+    raise ValueError(f"{e}: the TD3 settings are --preset {args.preset}'s, with {said} given; "
+                     "set the others with --budget, --start-steps, --eval-every, "
+                     "--eval-episodes, --hidden") from None
   n = args.seeds if args.seeds is not None else preset.seeds
   if n < 1:
     raise ValueError(f"--seeds must be >= 1, got {n}")

@@ -139,3 +139,10 @@ def test_run_dir_problems_and_ctrl_c_are_one_line(tmp_path, capsys, monkeypatch)
   assert cli.main(CLI_ARGS + ["--run-dir", str(tmp_path / "r")], env=POINT_MASS) == 130
   err = capsys.readouterr().err.strip().splitlines()
   assert len(err) == 1 and err[0].startswith("interrupted:") and "resume" in err[0], err
+
+
+def test_the_evaluate_command_says_a_bad_folder_or_factor_in_one_line(tmp_path, capsys):
+  from envdesign_jax.cli import evaluate as cli_evaluate
+  assert cli_evaluate.main([str(tmp_path / "nowhere"), "--episodes", "1"]) == 2
+  err = capsys.readouterr().err
+  assert err.startswith("error: ") and "is not a run folder" in err and "Traceback" not in err

@@ -33,6 +33,11 @@ def test_every_writer_checks_the_identity_and_a_finished_run_is_not_rewritten(tm
   other = dict(RUN_KW, conditions=[dict(c, expl_noise=0.3) for c in RUN_KW["conditions"]])
   with pytest.raises(ValueError, match="holds a different run .*conditions"):
     run.train_run(POINT_MASS, RUN_CFG, run_dir=d, checkpoint=False, **other)
+  # another TD3 setting: the error names the field, not the whole config
+  with pytest.raises(ValueError, match=r"differs in \['td3'\]: td3\.hidden_sizes folder "
+                                       r"\[16, 16\] vs this \[8, 8\]\)"):
+    run.train_run(POINT_MASS, dataclasses.replace(RUN_CFG, hidden_sizes=(8, 8)), run_dir=d,
+                  checkpoint=False, **RUN_KW)
   # the same finished run again: reported, nothing rewritten (timing.json kept)
   logs.clear()
   again = run.train_run(POINT_MASS, RUN_CFG, run_dir=d, **{**RUN_KW, "log": logs.append})
@@ -40,6 +45,13 @@ def test_every_writer_checks_the_identity_and_a_finished_run_is_not_rewritten(tm
   assert any("finished" in line and "nothing rewritten" in line for line in logs), logs
   assert {f: _bytes(os.path.join(d, f)) for f in saved} == saved
   assert not os.path.exists(os.path.join(d, folder.LOCK))
+
+
+def test_a_differing_field_is_named_and_one_not_set_says_so():
+  assert folder.field_diff({"a": 1, "b": {"c": [1, 2]}}, {"a": 1, "b": {"c": [1, 3]}, "d": 0}) \
+      == ["b.c folder [1, 2] vs this [1, 3]", "d folder not set vs this 0"]
+  assert folder.field_diff(0.5, None, "kappa") == ["kappa folder 0.5 vs this None"]
+  assert folder.field_diff({"x": 1}, {"x": 1}) == []
 
 
 def test_a_second_writer_is_refused_and_a_stale_lock_taken_over(tmp_path):

@@ -40,5 +40,9 @@ def test_bad_arguments_are_named(tmp_path):
     run.train_run(POINT_MASS, RUN_CFG, run_dir=str(tmp_path), **{**RUN_KW, "segment_evals": 0})
   with pytest.raises(ValueError, match="distinct"):
     run.train_run(POINT_MASS, RUN_CFG, run_dir=str(tmp_path), **{**RUN_KW, "seeds": [1, 1]})
+  with pytest.raises(ValueError, match=r"seeds must be a sequence of ints .*got 2$"):
+    run.train_run(POINT_MASS, RUN_CFG, run_dir=str(tmp_path), **{**RUN_KW, "seeds": 2})
+  with pytest.raises(ValueError, match=r"'.*nowhere' is not a run folder \(no config\.json"):
+    run.evaluate_run(str(tmp_path / "nowhere"))
   with pytest.raises(ValueError, match="env object"):
     run.get_program(POINT_MASS, {"kappa": 0.5}, RUN_CFG)

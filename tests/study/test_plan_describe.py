@@ -179,6 +179,10 @@ def test_plan_items_name_each_robot_s_own_sections(tmp_path, capsys):
   with pytest.raises(SystemExit):
     main(["hopper=termination", "--robots", "ant", "--out", str(out), "--plan"])
   assert "give one or the other" in capsys.readouterr().err
+  with pytest.raises(SystemExit):          # a budget below the preset's 2000 random steps
+    main(["termination", "--preset", "small", "--budget", "1500", "--hidden", "8,8", "--plan"])
+  assert ("got 2000: the TD3 settings are --preset small's, with --budget 1500, --hidden 8,8 "
+          "given; set the others with --budget, --start-steps") in capsys.readouterr().err
 
 
 def _timed(out, robot, name, us, compile_s, device="NVIDIA H100 80GB HBM3", max_repeat=0,
