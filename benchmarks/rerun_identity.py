@@ -68,20 +68,18 @@ def run(robot, n_seeds, steps, periods, hidden, log=print):
   s_a, m_a = train(prog.init(keys, tp), 0, periods + 1)
   log(f"first run: {time.perf_counter() - t:.1f} s")
   s_b, m_b = train(prog.init(keys, tp), 0, periods + 1)
-  log(f"rerun: final agent state, leaves differing and max diff {_differs(s_a.agent, s_b.agent)}")
+  rerun = _differs(s_a.agent, s_b.agent)
+  log(f"rerun: final agent state, leaves differing and max diff {rerun}")
   half = (periods + 1) // 2
   s_c, m_c = train(prog.init(keys, tp), 0, half)
   host = jax.device_get(s_c)                       # a checkpoint's round trip
   s_c = jax.tree_util.tree_map(lambda x, ref: jax.device_put(x, ref.sharding), host, s_c)
   s_c, m_c2 = train(s_c, half, periods + 1)
   m_c += m_c2
-  log(f"resumed: final agent state, leaves differing and max diff "
-      f"{_differs(s_a.agent, s_c.agent)}")
-  rows = []
-  for i in range(periods + 1):
-    rows.append((i, *_differs(m_a[i], m_b[i]), *_differs(m_a[i], m_c[i])))
-  final = (_differs(s_a.agent, s_b.agent), _differs(s_a.agent, s_c.agent))
-  return {"compile_s": compile_s, "rows": rows, "final": final, "half": half}
+  resumed = _differs(s_a.agent, s_c.agent)
+  log(f"resumed: final agent state, leaves differing and max diff {resumed}")
+  rows = [(i, *_differs(m_a[i], m_b[i]), *_differs(m_a[i], m_c[i])) for i in range(periods + 1)]
+  return {"compile_s": compile_s, "rows": rows, "final": (rerun, resumed), "half": half}
 
 
 def main(argv=None) -> int:

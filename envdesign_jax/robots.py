@@ -145,15 +145,22 @@ def env_asset(env) -> str | None:
   return asset_digest(spec.name) if isinstance(spec, RobotSpec) else None
 
 
+def run_robot(label: str, record: dict | None) -> str:
+  """The robot of a run labelled ``label`` (its config.json's "robot"): the label when it is one
+  of ROBOTS, else, for a run of an env object (labelled by its class), the robot its record's
+  "env" names (run.programs.env_identity), else the label."""
+  env = (record or {}).get("env")
+  if label in ROBOTS or not isinstance(env, dict):
+    return label
+  return env.get("config", {}).get("robot", label)
+
+
 def other_asset(robot: str, record: dict | None) -> str | None:
   """Why the run of ``record`` (its config.json) is of another model file than the one
   ``robot``'s envs load now, as "another assets/<robot>.xml (asset A; today's B)"; None when it
-  is today's or not known (a record from before "asset", or a robot not in ROBOTS). A run of
-  an env object (``robot`` its class name) is of the robot its "env" names
-  (run.programs.env_identity)."""
-  env = (record or {}).get("env")
-  if robot not in ROBOTS and isinstance(env, dict):
-    robot = env.get("config", {}).get("robot", robot)
+  is today's or not known (a record from before "asset", or a robot not in ROBOTS). ``robot``
+  is read through run_robot: an env object's run is of the robot its "env" names."""
+  robot = run_robot(robot, record)
   recorded, now = (record or {}).get("asset"), asset_digest(robot)
   if recorded is None or now is None or recorded == now:
     return None

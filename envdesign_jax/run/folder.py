@@ -16,6 +16,7 @@ import socket
 
 import jax
 
+from envdesign_jax.robots import run_robot
 from envdesign_jax.run.representation import same_actor
 from envdesign_jax.td3.config import TD3Config
 
@@ -118,8 +119,8 @@ def check_identity(run_dir: str, record: dict) -> None:
   diff = identity_diff(old, record)
   if diff:
     shown = "; ".join(_shown(k, old, record) for k in diff[:3])
-    robot = (record.get("env") or {}).get("config", {}).get("robot", record.get("robot"))
-    why = (f" (asset: its runs were trained on another assets/{robot}.xml, "
+    why = (f" (asset: its runs were trained on another assets/"
+           f"{run_robot(record.get('robot'), record)}.xml, "
            "other physics)") if "asset" in diff else ""
     raise ValueError(f"{run_dir} holds a different run (differs in {diff}: {shown}){why}; "
                      "choose another run folder (--run-dir / --name) or pass resume=False "
